@@ -1,0 +1,124 @@
+// predik/config.hpp — status codes, assertion hook and scalar helpers shared by
+// every module.
+//
+// Errors are values: every entry point that can fail returns a `Status` (or a
+// result struct carrying one). Nothing here throws, allocates or uses RTTI.
+#pragma once
+
+#include <cstdint>
+
+#include <Eigen/Core>
+
+// ---------------------------------------------------------------------------
+// Assertion hook. Internal invariants (never user input: user input is checked
+// and reported through Status) are checked with PREDIK_ASSERT. Define
+// PREDIK_ASSERT before including any predik header to route it to your own
+// handler (e.g. a breakpoint or a safe-state trap on an MCU). By default it
+// maps to eigen_assert, which compiles away under NDEBUG.
+#ifndef PREDIK_ASSERT
+#define PREDIK_ASSERT(cond) eigen_assert(cond)
+#endif
+
+namespace predik {
+
+/// Outcome of an operation. `ok` is zero so that `if (status != Status::ok)`
+/// and `if (!is_ok(status))` read naturally.
+enum class Status : std::uint8_t {
+  ok = 0,
+  not_finite_input,       ///< NaN or Inf in an input (joints, time, target, frame)
+  joint_limit_violation,  ///< a joint position outside [lower, upper]
+  singular,               ///< Jacobian rank-deficient; a damped result was returned
+  unreachable,            ///< target cannot be reached / tracking error above bound
+  deadline,               ///< stopped by the iteration budget or the clock
+  bad_argument,           ///< zero/negative step or time, bad size, bad index
+  not_converged,          ///< iteration limit reached without meeting the tolerance
+  collision,              ///< a collision pair has negative signed distance
+  not_initialized,        ///< object used before a successful init()
+  corrupt_input,          ///< malformed frame / buffer / message
+};
+
+/// Human-readable name of a Status (static storage, never null).
+constexpr const char* to_string(Status s) noexcept {
+  switch (s) {
+    case Status::ok: return "ok";
+    case Status::not_finite_input: return "not_finite_input";
+    case Status::joint_limit_violation: return "joint_limit_violation";
+    case Status::singular: return "singular";
+    case Status::unreachable: return "unreachable";
+    case Status::deadline: return "deadline";
+    case Status::bad_argument: return "bad_argument";
+    case Status::not_converged: return "not_converged";
+    case Status::collision: return "collision";
+    case Status::not_initialized: return "not_initialized";
+    case Status::corrupt_input: return "corrupt_input";
+  }
+  return "unknown";
+}
+
+constexpr bool is_ok(Status s) noexcept { return s == Status::ok; }
+
+/// Severity order for combining the statuses of sub-steps: an error beats a
+/// warning-like status (`singular` still delivers a usable, damped result).
+constexpr bool is_error(Status s) noexcept {
+  return s != Status::ok && s != Status::singular && s != Status::deadline &&
+         s != Status::not_converged;
+}
+
+// ---------------------------------------------------------------------------
+// Scalar helpers. Generic code calls these instead of std:: functions so that
+// a user scalar (e.g. predik::fixed::Q) can provide overloads found by ADL.
+
+/// True when x is neither NaN nor +-Inf. Works without <cmath>'s isfinite so
+/// that it stays valid under -ffast-math-like flags for float/double too
+/// (x - x is 0 only for finite x; NaN compares unequal to everything).
+template <class Scalar>
+constexpr bool is_finite(const Scalar& x) noexcept {
+  const Scalar d = x - x;
+  return d == d;  // NaN - NaN and Inf - Inf are NaN
+}
+
+/// True when every coefficient of an Eigen expression is finite.
+template <class Derived>
+bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
+  for (Eigen::Index j = 0; j < m.cols(); ++j)
+    for (Eigen::Index i = 0; i < m.rows(); ++i)
+      if (!is_finite(m.coeff(i, j))) return false;
+  return true;
+}
+
+/// Scalar constant from a double literal: `cst<S>(0.5)`. For float/double it
+/// is a plain conversion; a fixed-point scalar converts through its own
+/// constructor.
+template <class Scalar>
+constexpr Scalar cst(double v) noexcept {
+  return Scalar(v);
+}
+
+template <class Scalar>
+constexpr Scalar square(const Scalar& x) noexcept {
+  return x * x;
+}
+
+template <class Scalar>
+constexpr Scalar clamp(const Scalar& x, const Scalar& lo, const Scalar& hi) noexcept {
+  return x < lo ? lo : (hi < x ? hi : x);
+}
+
+template <class Scalar>
+constexpr Scalar max_of(const Scalar& a, const Scalar& b) noexcept {
+  return a < b ? b : a;
+}
+
+template <class Scalar>
+constexpr Scalar min_of(const Scalar& a, const Scalar& b) noexcept {
+  return b < a ? b : a;
+}
+
+// Common fixed-size types.
+template <class S> using Vector3 = Eigen::Matrix<S, 3, 1>;
+template <class S> using Vector6 = Eigen::Matrix<S, 6, 1>;
+template <class S> using Matrix3 = Eigen::Matrix<S, 3, 3>;
+template <class S, int N> using VectorN = Eigen::Matrix<S, N, 1>;
+template <class S, int R, int C> using MatrixRC = Eigen::Matrix<S, R, C>;
+
+}  // namespace predik
