@@ -1,0 +1,42 @@
+// robots/planar4.hpp — the planar 4-DOF arm of the paper's motivating example
+// (§II-A, Fig. 2–6) and of the reference scenario `planar4_obstacle`
+// (shared scenarios.md): 4 revolute joints about z in the x–y plane, base at
+// the origin, link lengths 1.0 m, task = 2-D tool position (m = 2,
+// redundancy 2). Joint limits ±π (inactive in the scenario).
+#pragma once
+
+#include "predik/chain.hpp"
+
+namespace predik {
+namespace robots {
+
+constexpr int planar4_dof = 4;
+constexpr double planar4_link_length = 1.0;
+
+/// Chain model: joint i sits at the end of link i-1 (origin translation
+/// (1, 0, 0)); the tool is 1 m beyond joint 4.
+template <class S>
+ChainModel<S, planar4_dof> planar4_model() {
+  ChainModel<S, planar4_dof> m;
+  const Vector3<S> z = Vector3<S>::UnitZ();
+  const S l = cst<S>(planar4_link_length);
+  m.joints[0] = Joint<S>::revolute(Transform<S>::identity(), z);
+  for (std::size_t i = 1; i < planar4_dof; ++i)
+    m.joints[i] = Joint<S>::revolute(Transform<S>::translation(l, S(0), S(0)), z);
+  m.tool = Transform<S>::translation(l, S(0), S(0));
+  m.lower.setConstant(cst<S>(-3.14159265358979323846));
+  m.upper.setConstant(cst<S>(3.14159265358979323846));
+  return m;
+}
+
+/// Initial configuration of planar4_obstacle: p(q0) = P0 = (2.2, 1.6),
+/// reached by pseudoinverse/Newton iterations from (1.2, -0.5, -0.5, -0.6).
+template <class S>
+Eigen::Matrix<S, planar4_dof, 1> planar4_q0() {
+  Eigen::Matrix<S, planar4_dof, 1> q;
+  q << cst<S>(1.62111223), cst<S>(-0.53937997), cst<S>(-0.79051858), cst<S>(-0.89604385);
+  return q;
+}
+
+}  // namespace robots
+}  // namespace predik
