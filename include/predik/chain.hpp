@@ -23,6 +23,7 @@
 #include <cstdint>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products
 
 #include "predik/config.hpp"
 

@@ -1,0 +1,178 @@
+// predik/local_ik.hpp — the instantaneous baseline, paper Eq. (2)–(4):
+//
+//   q̇ = J# (ẋ_d + K e) + α N (−∂L/∂q)ᵀ,   J# = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹,  N = I − J#J
+//
+// with closed-loop task feedback K e (DESIGN.md §4; K = 0 gives Eq. 2
+// verbatim) and a configuration cost L (costs.hpp) as the nullspace term.
+// One step, a run over a whole trajectory with explicit Euler, and a
+// Newton/pseudoinverse solver for initial configurations.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "predik/chain.hpp"
+#include "predik/config.hpp"
+#include "predik/costs.hpp"
+#include "predik/pseudoinverse.hpp"
+#include "predik/task.hpp"
+
+namespace predik {
+
+/// Parameters of the resolved-rate law.
+template <class S, int N>
+struct IkParams {
+  using JointVector = Eigen::Matrix<S, N, 1>;
+  S gain = cst<S>(10);                           ///< K [1/s] on every task row
+  S alpha = S(1);                                ///< α, weight of the nullspace term
+  JointVector w_inv = JointVector::Ones();       ///< diagonal of W⁻¹
+  PinvOptions<S> pinv{};
+};
+
+/// Workspace of one local-IK step (compile-time sized; reuse it).
+template <class S, int N, class Task>
+struct LocalIkData {
+  static constexpr int M = Task::dim;
+  using JointVector = Eigen::Matrix<S, N, 1>;
+  using TaskVector = Eigen::Matrix<S, M, 1>;
+  ChainData<S, N> fk;
+  ToolJacobian<S, N> J6;
+  Eigen::Matrix<S, M, N> J;
+  Pseudoinverse<S, M, N> pinv;
+  typename Task::ErrorFactor error_factor;
+  TaskVector error = TaskVector::Zero();  ///< e at the step's q
+  TaskVector v = TaskVector::Zero();      ///< ẋ_d + K e
+  JointVector cost_gradient = JointVector::Zero();
+  S cost = S(0);                          ///< L(q)
+};
+
+/// Evaluate q̇ at (q, t) — Eq. (2) with feedback — into `qdot`.
+///
+/// Returns: ok; singular (damped pseudoinverse, q̇ still valid);
+/// not_finite_input (NaN/Inf in q or the reference; `qdot` untouched);
+/// bad_argument (invalid parameters; `qdot` untouched).
+template <class Task, class S, int N, class Cost>
+Status local_ik_velocity(const ChainModel<S, N>& model, LocalIkData<S, N, Task>& data,
+                         const PathSample<S>& ref, const Eigen::Matrix<S, N, 1>& q,
+                         const IkParams<S, N>& params, const Cost& cost,
+                         Eigen::Matrix<S, N, 1>& qdot) {
+  if (!is_finite(params.gain) || !is_finite(params.alpha)) return Status::bad_argument;
+  if (!all_finite(ref.p) || !all_finite(ref.R) || !all_finite(ref.v) || !all_finite(ref.w))
+    return Status::not_finite_input;
+  const Status fk = forward_kinematics(model, data.fk, q);
+  if (fk != Status::ok) return fk;
+  tool_jacobian(model, data.fk, data.J6);
+  Task::select(data.J6, data.J);
+  const Status ps = factorize(data.pinv, data.J, params.w_inv, params.pinv);
+  if (is_error(ps)) return ps;
+  data.error = Task::error(data.fk, ref, data.error_factor);
+  data.v = Task::velocity(ref) + params.gain * data.error;
+  data.cost_gradient.setZero();
+  data.cost = cost.add(model, data.fk, q, data.cost_gradient);
+  // u = −α (∂L/∂q)ᵀ; q̇ = J# v + N u computed with one solve.
+  const Eigen::Matrix<S, N, 1> u = -params.alpha * data.cost_gradient;
+  Eigen::Matrix<S, Task::dim, 1> y;
+  resolved_motion(data.pinv, data.J, data.v, u, qdot, y);
+  if (!all_finite(qdot)) return Status::not_finite_input;  // e.g. overflow in a user cost
+  return ps;
+}
+
+/// One explicit-Euler step  q_next = q + h q̇(q, t).
+///
+/// Statuses as local_ik_velocity, plus bad_argument for h ≤ 0 or non-finite
+/// h, and joint_limit_violation when q_next leaves [lower, upper] — q_next
+/// and qdot are then still the law's output (the caller decides whether to
+/// clamp, hold or continue; the local baseline cannot guarantee limits).
+template <class Task, class S, int N, class Cost>
+Status local_ik_step(const ChainModel<S, N>& model, LocalIkData<S, N, Task>& data,
+                     const PathSample<S>& ref, const Eigen::Matrix<S, N, 1>& q, const S& h,
+                     const IkParams<S, N>& params, const Cost& cost,
+                     Eigen::Matrix<S, N, 1>& q_next, Eigen::Matrix<S, N, 1>& qdot) {
+  if (!is_finite(h)) return Status::not_finite_input;
+  if (!(S(0) < h)) return Status::bad_argument;
+  Eigen::Matrix<S, N, 1> qd;
+  const Status s = local_ik_velocity<Task>(model, data, ref, q, params, cost, qd);
+  if (is_error(s)) return s;
+  qdot = qd;
+  q_next = q + h * qd;
+  if (check_joint_limits(model, q_next) != Status::ok) return Status::joint_limit_violation;
+  return s;
+}
+
+/// Summary of a run over a trajectory.
+template <class S>
+struct RunResult {
+  Status status = Status::ok;  ///< first error, else the last warning-like status
+  int steps = 0;               ///< steps taken
+  int singular_steps = 0;
+  int limit_violations = 0;    ///< steps that ended outside the joint limits
+};
+
+/// Integrate the local law with explicit Euler from q0 at t0 over `steps`
+/// steps of h. `observer(k, t_k, q_k, qdot_k, data)` is called for every
+/// node k = 0..steps-1 (before the step is applied; data holds FK, J, e at
+/// q_k), then once more with k = steps and qdot = 0 for the final state.
+/// Stops at the first error; q holds the last valid state.
+template <class Task, class S, int N, int K, class Cost, class Observer>
+RunResult<S> local_ik_run(const ChainModel<S, N>& model, LocalIkData<S, N, Task>& data,
+                          const PosePath<S, K>& path, Eigen::Matrix<S, N, 1>& q, const S& t0,
+                          const S& h, int steps, const IkParams<S, N>& params, const Cost& cost,
+                          Observer&& observer) {
+  RunResult<S> r;
+  if (steps < 0) {
+    r.status = Status::bad_argument;
+    return r;
+  }
+  Eigen::Matrix<S, N, 1> qdot, q_next;
+  for (int k = 0; k < steps; ++k) {
+    const S t = t0 + static_cast<S>(k) * h;
+    const Status s = local_ik_step<Task>(model, data, path.sample(t), q, h, params, cost, q_next, qdot);
+    if (is_error(s) && s != Status::joint_limit_violation) {
+      r.status = s;
+      return r;
+    }
+    if (s == Status::singular) ++r.singular_steps;
+    if (s == Status::joint_limit_violation) ++r.limit_violations;
+    if (s != Status::ok) r.status = s;
+    observer(k, t, q, qdot, data);
+    q = q_next;
+    ++r.steps;
+  }
+  qdot.setZero();
+  observer(steps, t0 + static_cast<S>(steps) * h, q, qdot, data);
+  return r;
+}
+
+/// Newton / pseudoinverse iterations  q ← q + J#(q) e(q)  until |e| ≤ tol.
+/// Used to find initial configurations on a task (scenarios.md: planar4 q0
+/// from (1.2, −0.5, −0.5, −0.6)). Returns ok, unreachable (no convergence in
+/// `max_iterations`; q holds the best iterate), or an input error.
+template <class Task, class S, int N>
+Status solve_task_newton(const ChainModel<S, N>& model, LocalIkData<S, N, Task>& data,
+                         const PathSample<S>& target, Eigen::Matrix<S, N, 1>& q, const S& tol,
+                         int max_iterations, const IkParams<S, N>& params = {}) {
+  if (!all_finite(q) || !all_finite(target.p) || !all_finite(target.R))
+    return Status::not_finite_input;
+  if (max_iterations < 1 || !(S(0) < tol)) return Status::bad_argument;
+  Eigen::Matrix<S, N, 1> best = q;
+  S best_err = S(-1);
+  for (int it = 0; it <= max_iterations; ++it) {
+    const Status fk = forward_kinematics(model, data.fk, q);
+    if (fk != Status::ok) break;
+    data.error = Task::error(data.fk, target, data.error_factor);
+    const S err = data.error.norm();
+    if (best_err < S(0) || err < best_err) {
+      best_err = err;
+      best = q;
+    }
+    if (err <= tol) return Status::ok;
+    if (it == max_iterations) break;
+    tool_jacobian(model, data.fk, data.J6);
+    Task::select(data.J6, data.J);
+    if (is_error(factorize(data.pinv, data.J, params.w_inv, params.pinv))) break;
+    q += apply_pinv(data.pinv, data.J, data.error);
+  }
+  q = best;
+  return Status::unreachable;
+}
+
+}  // namespace predik
