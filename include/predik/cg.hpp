@@ -1,0 +1,176 @@
+// predik/cg.hpp — nonlinear conjugate gradient for the horizon OCP (paper
+// Algorithm 1, after Lasdon–Mitter–Waren 1967), steepest descent as a
+// baseline, Armijo backtracking on the true discrete cost, and the projected
+// variant for box bounds on the input (paper footnote 1).
+//
+// The loop works on any `Problem` with
+//   RolloutResult<S> trial(S α)       Φ at P(x + α d), .slope = gᵀ(P(x+αd) − x)
+//   Status accept(S α)                x ← P(x + α d)
+//   GradientStats gradient()          g at x; (g,g) and (g, g_previous)
+//   S update_direction(S β)           d ← −g + β d, returns gᵀd
+//   S direction_max_abs()
+// (horizon.hpp's OcpProblem). Inner products are Euclidean on the stacked
+// discrete gradient g_k = ∂Φ/∂input_k; the paper's (g,g) = ∫ gᵀg dt differs
+// by the constant factor h, which cancels in β and is absorbed by the step.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "predik/config.hpp"
+
+namespace predik {
+
+enum class CgMethod : std::uint8_t {
+  fletcher_reeves,  ///< β = (g_j, g_j) / (g_{j−1}, g_{j−1})   (Algorithm 1)
+  polak_ribiere,    ///< β = max(0, (g_j, g_j − g_{j−1}) / (g_{j−1}, g_{j−1}))  (PR+)
+  steepest_descent  ///< β = 0 (the gradient method, Eq. 23)
+};
+
+enum class CgStop : std::uint8_t {
+  iteration_limit,  ///< j_max reached
+  tolerance,        ///< relative decrease < ε
+  no_decrease,      ///< line search found no decrease: x is (numerically) optimal
+  zero_gradient,    ///< g = 0
+  deadline,         ///< the budget callback said stop
+  error             ///< a rollout / gradient failed (see status)
+};
+
+template <class S>
+struct CgOptions {
+  CgMethod method = CgMethod::fletcher_reeves;
+  int max_iterations = 100;          ///< j_max
+  S relative_tolerance = cst<S>(1e-6);  ///< ε of Algorithm 1's exit test
+  S armijo = cst<S>(1e-4);           ///< c1 of the sufficient-decrease test
+  S backtrack = cst<S>(0.5);         ///< step reduction per backtrack
+  S growth = cst<S>(2);              ///< warm step = growth · previous accepted step
+  int max_backtracks = 30;
+  S initial_step = cst<S>(1);        ///< first trial: max|α d| = initial_step (no warm step yet)
+};
+
+/// What the solver keeps between calls (warm-started step size).
+template <class S>
+struct CgState {
+  S step = S(0);  ///< last accepted α (0: none yet)
+};
+
+template <class S>
+struct CgResult {
+  int iterations = 0;  ///< accepted steps
+  int rollouts = 0;    ///< forward passes (line search included)
+  S initial_cost = S(0);
+  S cost = S(0);
+  CgStop stop = CgStop::iteration_limit;
+  Status status = Status::ok;  ///< ok, not_converged (cap), deadline, or an error
+};
+
+/// A budget that never stops (iteration cap only).
+struct NoBudget {
+  constexpr bool operator()(int) const { return true; }
+};
+
+/// Minimize Φ from the problem's current x. `budget(j)` is asked before
+/// iteration j (j = 0 included: a budget that refuses at once returns the
+/// starting point, evaluated, with Status::deadline). x is always the best
+/// iterate found: steps are only accepted on sufficient decrease.
+template <class Problem, class S, class Budget = NoBudget>
+CgResult<S> cg_minimize(Problem& problem, CgState<S>& state, const CgOptions<S>& opt,
+                        Budget&& budget = Budget{}) {
+  CgResult<S> res;
+  const auto r0 = problem.trial(S(0));
+  ++res.rollouts;
+  res.initial_cost = res.cost = r0.cost;
+  if (r0.status != Status::ok) {
+    res.status = r0.status;
+    res.stop = CgStop::error;
+    return res;
+  }
+  if (opt.max_iterations < 0 || !(S(0) < opt.backtrack) || !(opt.backtrack < S(1))) {
+    res.status = Status::bad_argument;
+    res.stop = CgStop::error;
+    return res;
+  }
+  if (!budget(0)) {
+    res.status = Status::deadline;
+    res.stop = CgStop::deadline;
+    return res;
+  }
+  auto gs = problem.gradient();
+  if (gs.status != Status::ok) {
+    res.status = gs.status;
+    res.stop = CgStop::error;
+    return res;
+  }
+  S prev_gg = S(0);
+  res.stop = CgStop::iteration_limit;
+  for (int j = 0; j < opt.max_iterations; ++j) {
+    if (j > 0 && !budget(j)) {
+      res.stop = CgStop::deadline;
+      break;
+    }
+    if (!(S(0) < gs.gg)) {
+      res.stop = CgStop::zero_gradient;
+      break;
+    }
+    // Direction (Algorithm 1): s_j = −g_j + β_j s_{j−1}.
+    S beta = S(0);
+    if (j > 0 && S(0) < prev_gg) {
+      if (opt.method == CgMethod::fletcher_reeves) beta = gs.gg / prev_gg;
+      if (opt.method == CgMethod::polak_ribiere) beta = max_of(S(0), (gs.gg - gs.g_gold) / prev_gg);
+    }
+    S slope = problem.update_direction(beta);
+    if (!(slope < S(0))) slope = problem.update_direction(S(0));  // restart: not a descent direction
+    // Step: warm-started from the previous accepted step, then Armijo backtracking.
+    S alpha = S(0) < state.step ? state.step * opt.growth : S(0);
+    if (!(S(0) < alpha)) {
+      const S dmax = problem.direction_max_abs();
+      alpha = S(0) < dmax ? opt.initial_step / dmax : opt.initial_step;
+    }
+    bool accepted = false;
+    S new_cost = res.cost;
+    for (int b = 0; b <= opt.max_backtracks; ++b) {
+      const auto r = problem.trial(alpha);
+      ++res.rollouts;
+      if (r.status == Status::ok && r.cost <= res.cost + opt.armijo * r.slope && r.cost < res.cost) {
+        accepted = true;
+        new_cost = r.cost;
+        break;
+      }
+      alpha *= opt.backtrack;
+    }
+    if (!accepted) {
+      (void)problem.trial(S(0));  // states back to the best iterate
+      ++res.rollouts;
+      res.stop = CgStop::no_decrease;
+      break;
+    }
+    const Status as = problem.accept(alpha);
+    if (as != Status::ok) {
+      res.status = as;
+      res.stop = CgStop::error;
+      return res;
+    }
+    state.step = alpha;
+    ++res.iterations;
+    const S old_cost = res.cost;
+    res.cost = new_cost;
+    // Exit of Algorithm 1: relative decrease below ε.
+    const S denom = max_of(old_cost < S(0) ? S(-old_cost) : old_cost, Eigen::NumTraits<S>::epsilon());
+    if ((old_cost - new_cost) / denom < opt.relative_tolerance) {
+      res.stop = CgStop::tolerance;
+      break;
+    }
+    if (j + 1 == opt.max_iterations) break;  // no gradient needed after the last step
+    prev_gg = gs.gg;
+    gs = problem.gradient();
+    if (gs.status != Status::ok) {
+      res.status = gs.status;
+      res.stop = CgStop::error;
+      return res;
+    }
+  }
+  if (res.stop == CgStop::deadline) res.status = Status::deadline;
+  else if (res.stop == CgStop::iteration_limit) res.status = Status::not_converged;
+  return res;
+}
+
+}  // namespace predik

@@ -1,0 +1,355 @@
+// predik/horizon.hpp — the discretized optimal-control problem of predictive
+// IK over a horizon of H steps: rollout, cost and its exact gradient by the
+// discrete adjoint ("discretize, then optimize"; DESIGN.md §4).
+//
+// Time nodes t_k = t0 + k h, k = 0..H. Task feedback v = ẋ_d + K e.
+//
+// Velocity level (paper Eq. 5–6): input u_k,
+//     q_{k+1} = q_k + h f(q_k, u_k, t_k),   f = J#v + α N u
+// Acceleration level (paper Eq. 24–33): state (q, u), input û_k,
+//     q_{k+1} = q_k + h f(q_k, u_k, t_k),   u_{k+1} = u_k + h û_k
+// Stage cost  l = c_v fᵀf + c_a wᵀw + C(q)   (Eq. 35, 36; C = Σ c_i l_i of
+// costs.hpp, e.g. joint limits Eq. 37 and collisions Eq. 38), w the input
+// (û on acceleration level, u on velocity level where c_a defaults to 0),
+// Φ = h Σ_{k<H} l_k + c_T C(q_H) + c_Tu u_Hᵀu_H  (optional terminal term).
+//
+// Discrete adjoint (λ_H = c_T ∇C(q_H), ν_H = 2 c_Tu u_H; k = H−1 … 0),
+// with  λ̃ = λ_{k+1} + 2 c_v f_k  (the velocity cost folded into the same
+// contraction, as DESIGN.md §4 suggests):
+//     g_k = h (2 c_a û_k + ν_{k+1})                (acc.; vel.: h(2 c_a u_k + α Nᵀλ̃))
+//     ν_k = ν_{k+1} + h α Nᵀ λ̃
+//     λ_k = λ_{k+1} + h [ (∂f/∂q)ᵀ λ̃ + ∇C(q_k) ]
+// (∂f/∂q)ᵀλ̃ is never formed from ∂J#/∂q (paper Eq. 39/44): with
+// A = J W⁻¹ Jᵀ, y = A⁻¹(v − J αu) (so f = αu + W⁻¹Jᵀy) and
+// μ = A⁻¹ J W⁻¹ λ̃,
+//     λ̃ᵀ df = < dJ, y (W⁻¹ Nᵀ λ̃)ᵀ − μ fᵀ >_F + μᵀ dv,
+// one O(N) contraction of ∂J/∂q_k with an m×N matrix (chain.hpp) plus
+// (∂v/∂q)ᵀμ = K (∂e/∂q)ᵀμ (task.hpp). Per node O(N·m + m³).
+// The damping ρ of a near-singular pseudoinverse is treated as a constant in
+// the gradient (exact wherever damping is inactive).
+//
+// Memory (KinematicsPolicy): `recompute` stores only q, u, input, gradient
+// and direction per node and recomputes kinematics in the backward pass
+// (least RAM, for Cortex-M4); `cache` also stores FK, Jacobian, factor, y, f
+// per node (no second kinematics pass; for host/M7). `sizeof(Workspace)` is
+// the whole RAM the solver needs (examples print it).
+#pragma once
+
+#include <array>
+#include <type_traits>
+
+#include <Eigen/Core>
+
+#include "predik/chain.hpp"
+#include "predik/config.hpp"
+#include "predik/costs.hpp"
+#include "predik/local_ik.hpp"
+#include "predik/pseudoinverse.hpp"
+#include "predik/task.hpp"
+
+namespace predik {
+
+enum class Level : std::uint8_t { velocity, acceleration };
+enum class KinematicsPolicy : std::uint8_t { recompute, cache };
+
+/// Weights and parameters of the OCP (everything but the robot, path, cost).
+template <class S, int N>
+struct OcpParams {
+  using JointVector = Eigen::Matrix<S, N, 1>;
+  S h = cst<S>(0.01);           ///< step [s]
+  S c_v = S(1);                 ///< weight of q̇ᵀq̇ (Eq. 35)
+  S c_a = cst<S>(0.01);         ///< weight of the input norm (Eq. 36 on acc. level)
+  S terminal_cost = S(0);       ///< c_T: weight of C(q_H)
+  S terminal_velocity = S(0);   ///< c_Tu: weight of u_Hᵀu_H (acc. level)
+  IkParams<S, N> ik{};          ///< K, α, W⁻¹, damping
+  bool bounded = false;         ///< box bounds on the input (projected variant)
+  JointVector input_lower = JointVector::Constant(cst<S>(-1e6));
+  JointVector input_upper = JointVector::Constant(cst<S>(1e6));
+};
+
+/// Per-node kinematic quantities (cached per node under KinematicsPolicy::cache).
+template <class S, int N, class Task>
+struct NodeKinematics {
+  static constexpr int M = Task::dim;
+  ChainData<S, N> fk;
+  ToolJacobian<S, N> J6;
+  Eigen::Matrix<S, M, N> J;
+  Pseudoinverse<S, M, N> pinv;
+  typename Task::ErrorFactor error_factor;
+  Eigen::Matrix<S, M, 1> y;  ///< A⁻¹(v − J αu)
+  Eigen::Matrix<S, N, 1> f;  ///< q̇
+};
+
+/// Everything the solver stores for a horizon of H steps.
+template <class Task, class S, int N, int H, Level L = Level::acceleration,
+          KinematicsPolicy P = KinematicsPolicy::recompute>
+struct HorizonWorkspace {
+  static_assert(H >= 1, "the horizon needs at least one step");
+  static_assert(H <= 100000, "horizon too long for a fixed-size workspace");
+  using Scalar = S;
+  using JointVector = Eigen::Matrix<S, N, 1>;
+  static constexpr int dof = N;
+  static constexpr int steps = H;
+  static constexpr Level level = L;
+  static constexpr KinematicsPolicy policy = P;
+  static constexpr bool acc = L == Level::acceleration;
+  static constexpr int cached_nodes = P == KinematicsPolicy::cache ? H : 1;
+
+  std::array<JointVector, H + 1> q{};                 ///< states q_0..q_H
+  std::array<JointVector, acc ? H + 1 : 1> u{};       ///< nullspace velocity u_0..u_H (acc.)
+  std::array<JointVector, H> input{};                 ///< û_k (acc.) or u_k (vel.)
+  std::array<JointVector, H> gradient{};              ///< ∂Φ/∂input_k
+  std::array<JointVector, H> direction{};             ///< CG search direction
+  std::array<NodeKinematics<S, N, Task>, cached_nodes> node{};
+  ChainData<S, N> terminal_fk{};                      ///< FK at q_H (terminal term)
+  S t0 = S(0);
+  S cost = S(0);                  ///< Φ at the current states
+  S rolled_alpha = S(-1);         ///< α of the last rollout (states belong to it)
+  bool gradient_valid = false;    ///< gradient belongs to the current input
+  Status status = Status::not_initialized;
+};
+
+/// Result of one rollout.
+template <class S>
+struct RolloutResult {
+  S cost = S(0);
+  S slope = S(0);  ///< Σ g_kᵀ(input_trial_k − input_k) (Armijo's linear term)
+  Status status = Status::ok;
+  int singular_nodes = 0;
+};
+
+/// The OCP: robot, path, configuration cost and parameters, with rollout and
+/// adjoint gradient over a workspace. `Path` is any type with
+/// `PathSample<S> sample(S t) const` (e.g. PosePath).
+template <class Task, class S, int N, class Cost, class Path>
+struct Ocp {
+  using JointVector = Eigen::Matrix<S, N, 1>;
+  static constexpr int M = Task::dim;
+  const ChainModel<S, N>* model = nullptr;
+  const Path* path = nullptr;
+  Cost cost{};
+  OcpParams<S, N> params{};
+
+  /// Check the setup (call once after filling it).
+  Status validate() const {
+    if (model == nullptr || path == nullptr) return Status::not_initialized;
+    if (!is_finite(params.h) || !is_finite(params.c_v) || !is_finite(params.c_a))
+      return Status::not_finite_input;
+    if (!(S(0) < params.h)) return Status::bad_argument;
+    if (params.c_v < S(0) || params.c_a < S(0) || params.terminal_cost < S(0) ||
+        params.terminal_velocity < S(0))
+      return Status::bad_argument;
+    return Status::ok;
+  }
+
+  /// Kinematics and f at one node: q̇ = J#v + N αu  (one solve).
+  Status eval_node(const S& t, const JointVector& q, const JointVector& u,
+                   NodeKinematics<S, N, Task>& nk) const {
+    const Status fs = forward_kinematics(*model, nk.fk, q);
+    if (fs != Status::ok) return fs;
+    tool_jacobian(*model, nk.fk, nk.J6);
+    Task::select(nk.J6, nk.J);
+    const Status ps = factorize(nk.pinv, nk.J, params.ik.w_inv, params.ik.pinv);
+    if (is_error(ps)) return ps;
+    const PathSample<S> ref = path->sample(t);
+    const Eigen::Matrix<S, M, 1> e = Task::error(nk.fk, ref, nk.error_factor);
+    const Eigen::Matrix<S, M, 1> v = Task::velocity(ref) + params.ik.gain * e;
+    resolved_motion(nk.pinv, nk.J, v, JointVector(params.ik.alpha * u), nk.f, nk.y);
+    return ps;
+  }
+
+  /// Configuration cost C(q) (value only) using the node's FK.
+  S config_cost(const ChainData<S, N>& fk, const JointVector& q) const {
+    JointVector scratch = JointVector::Zero();
+    return cost.add(*model, fk, q, scratch);
+  }
+
+  static JointVector project(const OcpParams<S, N>& p, const JointVector& x) {
+    if (!p.bounded) return x;
+    return x.cwiseMax(p.input_lower).cwiseMin(p.input_upper);
+  }
+
+  /// Forward pass with input_k + α d_k (projected onto the box when bounded)
+  /// from the initial state in ws.q[0] (and ws.u[0]); fills the states and
+  /// returns Φ. With α = 0 it evaluates the current input.
+  template <int H, Level L, KinematicsPolicy P>
+  RolloutResult<S> rollout(HorizonWorkspace<Task, S, N, H, L, P>& ws, const S& alpha) const {
+    using WS = HorizonWorkspace<Task, S, N, H, L, P>;
+    RolloutResult<S> r;
+    const S h = params.h;
+    for (int k = 0; k < H; ++k) {
+      const auto uk = static_cast<std::size_t>(k);
+      JointVector w = ws.input[uk];
+      if (alpha != S(0)) {
+        w = project(params, JointVector(w + alpha * ws.direction[uk]));
+        if (ws.gradient_valid) r.slope += ws.gradient[uk].dot(w - ws.input[uk]);
+      }
+      const JointVector& u = WS::acc ? ws.u[uk] : w;
+      auto& nk = ws.node[WS::cached_nodes == 1 ? 0 : uk];
+      const S t = ws.t0 + static_cast<S>(k) * h;
+      const Status s = eval_node(t, ws.q[uk], u, nk);
+      if (is_error(s)) {
+        r.status = s;
+        ws.rolled_alpha = S(-1);
+        return r;
+      }
+      if (s == Status::singular) ++r.singular_nodes;
+      const S l = params.c_v * nk.f.squaredNorm() + params.c_a * w.squaredNorm() +
+                  config_cost(nk.fk, ws.q[uk]);
+      r.cost += h * l;
+      ws.q[uk + 1] = ws.q[uk] + h * nk.f;
+      if constexpr (WS::acc) ws.u[uk + 1] = ws.u[uk] + h * w;
+    }
+    if (params.terminal_cost != S(0)) {
+      const JointVector& qH = ws.q[static_cast<std::size_t>(H)];
+      const Status fs = forward_kinematics(*model, ws.terminal_fk, qH);
+      if (fs != Status::ok) {
+        r.status = fs;
+        ws.rolled_alpha = S(-1);
+        return r;
+      }
+      r.cost += params.terminal_cost * config_cost(ws.terminal_fk, qH);
+    }
+    if constexpr (WS::acc) r.cost += params.terminal_velocity * ws.u[static_cast<std::size_t>(H)].squaredNorm();
+    if (!is_finite(r.cost)) r.status = Status::not_finite_input;
+    ws.rolled_alpha = r.status == Status::ok ? alpha : S(-1);
+    return r;
+  }
+
+  /// Inner products the CG update needs, gathered during the backward pass.
+  struct GradientStats {
+    S gg = S(0);      ///< (g_new, g_new)
+    S g_gold = S(0);  ///< (g_new, g_old)  (Polak–Ribière)
+    Status status = Status::ok;
+  };
+
+  /// Backward pass: exact gradient of Φ w.r.t. every input at the current
+  /// states (ws.q/u must belong to ws.input, i.e. the last rollout had α = 0
+  /// or was accepted). Overwrites ws.gradient.
+  template <int H, Level L, KinematicsPolicy P>
+  GradientStats gradient(HorizonWorkspace<Task, S, N, H, L, P>& ws) const {
+    using WS = HorizonWorkspace<Task, S, N, H, L, P>;
+    GradientStats st;
+    const S h = params.h;
+    const S alpha = params.ik.alpha;
+    JointVector lambda = JointVector::Zero();
+    JointVector nu = JointVector::Zero();
+    const auto uH = static_cast<std::size_t>(H);
+    if (params.terminal_cost != S(0)) {
+      // λ_H = c_T ∇C(q_H) (ws.terminal_fk was filled by the rollout).
+      JointVector g = JointVector::Zero();
+      (void)cost.add(*model, ws.terminal_fk, ws.q[uH], g);
+      lambda = params.terminal_cost * g;
+    }
+    if constexpr (WS::acc) nu = (S(2) * params.terminal_velocity) * ws.u[uH];
+
+    for (int k = H - 1; k >= 0; --k) {
+      const auto uk = static_cast<std::size_t>(k);
+      const JointVector& w = ws.input[uk];
+      const JointVector& u = WS::acc ? ws.u[uk] : w;
+      NodeKinematics<S, N, Task>& nk = ws.node[WS::cached_nodes == 1 ? 0 : uk];
+      if constexpr (WS::cached_nodes == 1) {
+        const Status s = eval_node(ws.t0 + static_cast<S>(k) * h, ws.q[uk], u, nk);
+        if (is_error(s)) {
+          st.status = s;
+          return st;
+        }
+      }
+      // λ̃ = λ_{k+1} + 2 c_v f_k ; μ = A⁻¹ J W⁻¹ λ̃ ; Nᵀλ̃ = λ̃ − Jᵀμ.
+      const JointVector lt = lambda + (S(2) * params.c_v) * nk.f;
+      Eigen::Matrix<S, M, 1> Jwl;
+      Jwl.noalias() = nk.J * lt.cwiseProduct(nk.pinv.w_inv);
+      const Eigen::Matrix<S, M, 1> mu = solve(nk.pinv, Jwl);
+      JointVector nt = lt;
+      nt.noalias() -= nk.J.transpose() * mu;
+      // G = y (W⁻¹ Nᵀλ̃)ᵀ − μ fᵀ, then (∂f/∂q)ᵀλ̃ = <∂J/∂q_k, G> + K (∂e/∂q)ᵀ μ.
+      Eigen::Matrix<S, M, N> G;
+      G.noalias() = nk.y * nt.cwiseProduct(nk.pinv.w_inv).transpose();
+      G.noalias() -= mu * nk.f.transpose();
+      JointVector dfq;
+      tool_jacobian_contraction(*model, nk.fk, Task::embed(G), dfq);
+      JointVector de;
+      Task::error_gradient(nk.J6, nk.error_factor, mu, de);
+      dfq += params.ik.gain * de;
+      JointVector dC = JointVector::Zero();
+      (void)cost.add(*model, nk.fk, ws.q[uk], dC);
+
+      JointVector g_new;
+      if constexpr (WS::acc) {
+        g_new = h * ((S(2) * params.c_a) * w + nu);
+        nu += (h * alpha) * nt;
+      } else {
+        g_new = h * ((S(2) * params.c_a) * w + alpha * nt);
+      }
+      lambda += h * (dfq + dC);
+      st.gg += g_new.squaredNorm();
+      st.g_gold += g_new.dot(ws.gradient[uk]);
+      ws.gradient[uk] = g_new;
+    }
+    if (!is_finite(st.gg)) st.status = Status::not_finite_input;
+    ws.gradient_valid = st.status == Status::ok;
+    return st;
+  }
+};
+
+/// The interface cg.hpp optimizes over: one OCP and its workspace. The
+/// decision variable is the stacked input ws.input[0..H-1].
+template <class O, class WS>
+struct OcpProblem {
+  using Scalar = typename WS::Scalar;
+  using S = Scalar;
+  const O& ocp;
+  WS& ws;
+
+  /// Φ at P(input + α d) (states left in ws for that trial).
+  RolloutResult<S> trial(const S& alpha) { return ocp.rollout(ws, alpha); }
+  /// input ← P(input + α d); re-rolls out when the states belong to another α.
+  Status accept(const S& alpha) {
+    if (ws.rolled_alpha != alpha) {
+      const RolloutResult<S> r = ocp.rollout(ws, alpha);
+      if (r.status != Status::ok) return r.status;
+    }
+    for (std::size_t k = 0; k < ws.input.size(); ++k)
+      ws.input[k] = O::project(ocp.params, typename WS::JointVector(ws.input[k] + alpha * ws.direction[k]));
+    ws.rolled_alpha = S(0);
+    ws.gradient_valid = false;
+    return Status::ok;
+  }
+  auto gradient() { return ocp.gradient(ws); }
+  /// d ← −g + β d; returns gᵀd.
+  S update_direction(const S& beta) {
+    S slope = S(0);
+    for (std::size_t k = 0; k < ws.direction.size(); ++k) {
+      ws.direction[k] = beta * ws.direction[k] - ws.gradient[k];
+      slope += ws.gradient[k].dot(ws.direction[k]);
+    }
+    return slope;
+  }
+  S direction_max_abs() const {
+    S m = S(0);
+    for (const auto& d : ws.direction) m = max_of(m, d.cwiseAbs().maxCoeff());
+    return m;
+  }
+};
+
+template <class O, class WS>
+OcpProblem<O, WS> make_problem(const O& ocp, WS& ws) {
+  return OcpProblem<O, WS>{ocp, ws};
+}
+
+/// Prepare a workspace for a solve from state (q0, u0) at t0 with the given
+/// input sequence already in ws.input (e.g. zeros or a shifted warm start).
+template <class Task, class S, int N, int H, Level L, KinematicsPolicy P>
+Status horizon_reset(HorizonWorkspace<Task, S, N, H, L, P>& ws, const Eigen::Matrix<S, N, 1>& q0,
+                     const Eigen::Matrix<S, N, 1>& u0, const S& t0) {
+  if (!all_finite(q0) || !all_finite(u0) || !is_finite(t0)) return Status::not_finite_input;
+  ws.q[0] = q0;
+  if constexpr (L == Level::acceleration) ws.u[0] = u0;
+  ws.t0 = t0;
+  ws.rolled_alpha = S(-1);
+  ws.gradient_valid = false;
+  ws.status = Status::ok;
+  return Status::ok;
+}
+
+}  // namespace predik
