@@ -1,0 +1,181 @@
+// predik/mpc.hpp — moving-horizon predictive IK (paper Algorithm 2) and the
+// whole-trajectory ("global") solve with the same machinery.
+//
+// Every control cycle Δt_mpc = steps_per_cycle · h:
+//   1. take the measured or commanded state (q, u) at time t as the new
+//      initial state (state continuity q(t0) = q0, u(t0) = u0 — what makes the
+//      acceleration level smooth, paper Fig. 5 vs 6);
+//   2. shift the previous input sequence by the elapsed steps, repeating the
+//      last input (warm start u⁰(τ) = u*_previous(τ));
+//   3. run at most `iterations_per_cycle` CG iterations, or until the budget
+//      callback (e.g. a port's clock) says stop;
+//   4. return the setpoints for the next cycle: q(t + Δt_mpc), the mean q̇
+//      over the cycle and u(t + Δt_mpc).
+// Bad input (NaN, a failed rollout, an unreachable target) never destroys the
+// plan: the last valid setpoints are returned with the error Status and the
+// input sequence is kept for the next cycle.
+#pragma once
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+#include "predik/cg.hpp"
+#include "predik/config.hpp"
+#include "predik/horizon.hpp"
+
+namespace predik {
+
+template <class S>
+struct MpcOptions {
+  int iterations_per_cycle = 1;  ///< j_max per cycle
+  int steps_per_cycle = 1;       ///< Δt_mpc / h (1 ≤ … ≤ H)
+  CgOptions<S> cg{};
+  /// Task error at the next setpoint above which the target counts as
+  /// unreachable (norm of e, mixed m / rad for pose tasks).
+  S max_task_error = cst<S>(1e30);
+};
+
+template <class S, int N>
+struct MpcOutput {
+  using JointVector = Eigen::Matrix<S, N, 1>;
+  JointVector q = JointVector::Zero();     ///< position setpoint for t + Δt_mpc
+  JointVector qdot = JointVector::Zero();  ///< velocity feed-forward (mean over the cycle)
+  JointVector u = JointVector::Zero();     ///< nullspace velocity at t + Δt_mpc (acc. level)
+  S t = S(0);                              ///< time of the setpoint
+  S task_error = S(0);                     ///< |e| at the setpoint
+  Status status = Status::not_initialized;
+  CgResult<S> cg{};
+};
+
+/// The controller. It owns its workspace (sizeof(MpcController) is the RAM it
+/// needs): place it where you want (static storage, a linker section).
+template <class Task, class S, int N, int H, Level L, KinematicsPolicy P, class Cost, class Path>
+class MpcController {
+ public:
+  using OcpType = Ocp<Task, S, N, Cost, Path>;
+  using Workspace = HorizonWorkspace<Task, S, N, H, L, P>;
+  using JointVector = Eigen::Matrix<S, N, 1>;
+  using Output = MpcOutput<S, N>;
+
+  /// Set up (copies the OCP description; the model and path it points to
+  /// must outlive the controller). Clears the plan.
+  Status init(const OcpType& ocp, const MpcOptions<S>& options) {
+    const Status v = ocp.validate();
+    if (v != Status::ok) return v;
+    if (options.steps_per_cycle < 1 || options.steps_per_cycle > H || options.iterations_per_cycle < 0)
+      return Status::bad_argument;
+    ocp_ = ocp;
+    options_ = options;
+    for (auto& x : ws_.input) x.setZero();
+    for (auto& x : ws_.direction) x.setZero();
+    for (auto& x : ws_.gradient) x.setZero();
+    cg_state_ = CgState<S>{};
+    have_plan_ = false;
+    last_ = Output{};
+    initialized_ = true;
+    return Status::ok;
+  }
+
+  /// One control cycle from state (q, u) at time t; `budget(j)` is asked
+  /// before CG iteration j. On velocity level `u` is ignored.
+  template <class Budget = NoBudget>
+  Output step(const JointVector& q, const JointVector& u, const S& t, Budget&& budget = Budget{}) {
+    if (!initialized_) return fail(Status::not_initialized);
+    if (!all_finite(q) || !all_finite(u) || !is_finite(t)) return fail(Status::not_finite_input);
+    if (have_plan_) shift_plan(t);
+    (void)horizon_reset(ws_, q, u, t);
+    auto problem = make_problem(ocp_, ws_);
+    CgOptions<S> cg = options_.cg;
+    cg.max_iterations = options_.iterations_per_cycle;
+    const CgResult<S> res = cg_minimize(problem, cg_state_, cg, budget);
+    if (is_error(res.status)) return fail(res.status, &res);
+    // States in ws_ belong to the best input (cg_minimize guarantees it).
+    const int spc = options_.steps_per_cycle;
+    const auto us = static_cast<std::size_t>(spc);
+    Output out;
+    out.q = ws_.q[us];
+    const S dt = static_cast<S>(spc) * ocp_.params.h;
+    out.qdot = (ws_.q[us] - ws_.q[0]) / dt;
+    if constexpr (L == Level::acceleration) out.u = ws_.u[us];
+    out.t = t + dt;
+    out.cg = res;
+    out.status = res.status;
+    // Task error at the setpoint (one FK) — detects unreachable targets.
+    ChainData<S, N>& fk = ws_.terminal_fk;
+    if (forward_kinematics(*ocp_.model, fk, out.q) != Status::ok) return fail(Status::not_finite_input, &res);
+    typename Task::ErrorFactor ef;
+    out.task_error = Task::error(fk, ocp_.path->sample(out.t), ef).norm();
+    if (!is_finite(out.task_error) || options_.max_task_error < out.task_error)
+      return fail(Status::unreachable, &res);
+    have_plan_ = true;
+    last_ = out;
+    return out;
+  }
+
+  const Workspace& workspace() const { return ws_; }
+  const Output& last_valid() const { return last_; }
+  const OcpType& ocp() const { return ocp_; }
+  const MpcOptions<S>& options() const { return options_; }
+
+ private:
+  /// Return the last valid setpoints (hold) with an error status.
+  Output fail(Status s, const CgResult<S>* res = nullptr) {
+    Output out = last_;
+    out.qdot.setZero();  // hold: no velocity feed-forward on a failed cycle
+    out.status = s;
+    if (res != nullptr) out.cg = *res;
+    return out;
+  }
+
+  /// Warm start: drop the elapsed steps and repeat the last input.
+  void shift_plan(const S& t) {
+    using std::floor;
+    const S elapsed = (t - ws_.t0) / ocp_.params.h;
+    int shift = 0;
+    if (S(0) < elapsed) {
+      const S r = floor(elapsed + cst<S>(0.5));
+      shift = r < static_cast<S>(H) ? static_cast<int>(r) : H;
+    }
+    if (shift <= 0) return;
+    for (int k = 0; k < H; ++k) {
+      const int src = k + shift < H ? k + shift : H - 1;
+      ws_.input[static_cast<std::size_t>(k)] = ws_.input[static_cast<std::size_t>(src)];
+    }
+  }
+
+  OcpType ocp_{};
+  MpcOptions<S> options_{};
+  Workspace ws_{};
+  CgState<S> cg_state_{};
+  Output last_{};
+  bool have_plan_ = false;
+  bool initialized_ = false;
+};
+
+/// Whole-trajectory optimum: one horizon covering the task, solved by CG from
+/// the inputs already in ws.input (zeros: start from the min-norm solution).
+template <class Task, class S, int N, class Cost, class Path, int H, Level L, KinematicsPolicy P,
+          class Budget = NoBudget>
+CgResult<S> global_solve(const Ocp<Task, S, N, Cost, Path>& ocp, HorizonWorkspace<Task, S, N, H, L, P>& ws,
+                         const Eigen::Matrix<S, N, 1>& q0, const Eigen::Matrix<S, N, 1>& u0,
+                         const S& t0, const CgOptions<S>& options, CgState<S>& state,
+                         Budget&& budget = Budget{}) {
+  CgResult<S> res;
+  const Status v = ocp.validate();
+  if (v != Status::ok) {
+    res.status = v;
+    res.stop = CgStop::error;
+    return res;
+  }
+  const Status r = horizon_reset(ws, q0, u0, t0);
+  if (r != Status::ok) {
+    res.status = r;
+    res.stop = CgStop::error;
+    return res;
+  }
+  auto problem = make_problem(ocp, ws);
+  return cg_minimize(problem, state, options, budget);
+}
+
+}  // namespace predik
