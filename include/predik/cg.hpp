@@ -42,7 +42,7 @@ struct CgOptions {
   S relative_tolerance = cst<S>(1e-6);  ///< ε of Algorithm 1's exit test
   S armijo = cst<S>(1e-4);           ///< c1 of the sufficient-decrease test
   S backtrack = cst<S>(0.5);         ///< step reduction per backtrack
-  S growth = cst<S>(2);              ///< warm step = growth · previous accepted step
+  S growth = cst<S>(1.5);            ///< warm step = growth · previous accepted step
   int max_backtracks = 30;
   S initial_step = cst<S>(1);        ///< first trial: max|α d| = initial_step (no warm step yet)
 };
@@ -65,12 +65,64 @@ struct CgResult {
 
 /// A budget that never stops (iteration cap only).
 struct NoBudget {
-  constexpr bool operator()(int) const { return true; }
+  template <class S>
+  constexpr bool operator()(int, const S&) const {
+    return true;
+  }
 };
 
-/// Minimize Φ from the problem's current x. `budget(j)` is asked before
-/// iteration j (j = 0 included: a budget that refuses at once returns the
-/// starting point, evaluated, with Status::deadline). x is always the best
+template <class S>
+struct LineSearchResult {
+  bool accepted = false;
+  S alpha = S(0);
+  S cost = S(0);
+};
+
+/// Armijo line search along the problem's direction from cost φ(0) with
+/// slope φ'(0) < 0 (Nocedal & Wright, Numerical Optimization, §3.5): the
+/// first trial α₀ is followed by the minimizer of the quadratic through
+/// φ(0), φ'(0), φ(α₀) (safeguarded to [α₀/10, 4α₀]); the better sufficient
+/// decrease of the two is taken. Without one, backtrack from the
+/// interpolated step. CG's conjugacy needs steps close to the line minimum;
+/// plain backtracking makes it degrade to steepest descent.
+template <class Problem, class S>
+LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope, S alpha,
+                                const CgOptions<S>& opt, int& rollouts) {
+  LineSearchResult<S> best;
+  auto sufficient = [&](const S& a, const S& phi, const S& lin) {
+    (void)a;
+    return phi < phi0 && phi <= phi0 + opt.armijo * lin;
+  };
+  for (int b = 0; b <= opt.max_backtracks; ++b) {
+    const auto r = problem.trial(alpha);
+    ++rollouts;
+    const bool ok = r.status == Status::ok;
+    // Quadratic model φ(a) ≈ φ0 + slope·a + c a²  through φ(α).
+    S next = alpha * opt.backtrack;
+    if (ok) {
+      const S c = (r.cost - phi0 - slope * alpha) / (alpha * alpha);
+      if (S(0) < c) next = clamp(S(-slope / (S(2) * c)), S(alpha / cst<S>(10)), S(alpha * cst<S>(4)));
+      if (sufficient(alpha, r.cost, r.slope)) {
+        best = {true, alpha, r.cost};
+        // One refinement trial at the model's minimizer when it differs.
+        if (S(0) < c && (next < alpha * cst<S>(0.8) || alpha * cst<S>(1.25) < next)) {
+          const auto r2 = problem.trial(next);
+          ++rollouts;
+          if (r2.status == Status::ok && r2.cost < best.cost && sufficient(next, r2.cost, r2.slope))
+            best = {true, next, r2.cost};
+        }
+        return best;
+      }
+    }
+    alpha = ok ? min_of(next, S(alpha * opt.backtrack * cst<S>(1.6))) : alpha * opt.backtrack;
+  }
+  return best;
+}
+
+/// Minimize Φ from the problem's current x. `budget(j, Φ_j)` is asked before
+/// iteration j with the current cost (j = 0 included: a budget that refuses
+/// at once returns the starting point, evaluated, with Status::deadline); it
+/// doubles as a per-iteration trace hook. x is always the best
 /// iterate found: steps are only accepted on sufficient decrease.
 template <class Problem, class S, class Budget = NoBudget>
 CgResult<S> cg_minimize(Problem& problem, CgState<S>& state, const CgOptions<S>& opt,
@@ -89,7 +141,7 @@ CgResult<S> cg_minimize(Problem& problem, CgState<S>& state, const CgOptions<S>&
     res.stop = CgStop::error;
     return res;
   }
-  if (!budget(0)) {
+  if (!budget(0, res.cost)) {
     res.status = Status::deadline;
     res.stop = CgStop::deadline;
     return res;
@@ -103,7 +155,7 @@ CgResult<S> cg_minimize(Problem& problem, CgState<S>& state, const CgOptions<S>&
   S prev_gg = S(0);
   res.stop = CgStop::iteration_limit;
   for (int j = 0; j < opt.max_iterations; ++j) {
-    if (j > 0 && !budget(j)) {
+    if (j > 0 && !budget(j, res.cost)) {
       res.stop = CgStop::deadline;
       break;
     }
@@ -119,30 +171,22 @@ CgResult<S> cg_minimize(Problem& problem, CgState<S>& state, const CgOptions<S>&
     }
     S slope = problem.update_direction(beta);
     if (!(slope < S(0))) slope = problem.update_direction(S(0));  // restart: not a descent direction
-    // Step: warm-started from the previous accepted step, then Armijo backtracking.
+    // Step: warm-started from the previous accepted step, refined by one
+    // safeguarded quadratic interpolation, Armijo backtracking otherwise.
     S alpha = S(0) < state.step ? state.step * opt.growth : S(0);
     if (!(S(0) < alpha)) {
       const S dmax = problem.direction_max_abs();
       alpha = S(0) < dmax ? opt.initial_step / dmax : opt.initial_step;
     }
-    bool accepted = false;
-    S new_cost = res.cost;
-    for (int b = 0; b <= opt.max_backtracks; ++b) {
-      const auto r = problem.trial(alpha);
-      ++res.rollouts;
-      if (r.status == Status::ok && r.cost <= res.cost + opt.armijo * r.slope && r.cost < res.cost) {
-        accepted = true;
-        new_cost = r.cost;
-        break;
-      }
-      alpha *= opt.backtrack;
-    }
-    if (!accepted) {
+    const LineSearchResult<S> ls = line_search(problem, res.cost, slope, alpha, opt, res.rollouts);
+    if (!ls.accepted) {
       (void)problem.trial(S(0));  // states back to the best iterate
       ++res.rollouts;
       res.stop = CgStop::no_decrease;
       break;
     }
+    alpha = ls.alpha;
+    const S new_cost = ls.cost;
     const Status as = problem.accept(alpha);
     if (as != Status::ok) {
       res.status = as;

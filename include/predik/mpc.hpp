@@ -77,8 +77,8 @@ class MpcController {
     return Status::ok;
   }
 
-  /// One control cycle from state (q, u) at time t; `budget(j)` is asked
-  /// before CG iteration j. On velocity level `u` is ignored.
+  /// One control cycle from state (q, u) at time t; `budget(j, cost)` is
+  /// asked before CG iteration j (e.g. compare a port's clock to a deadline). On velocity level `u` is ignored.
   template <class Budget = NoBudget>
   Output step(const JointVector& q, const JointVector& u, const S& t, Budget&& budget = Budget{}) {
     if (!initialized_) return fail(Status::not_initialized);
