@@ -77,25 +77,30 @@ Matrix3<S> so3_exp(const Vector3<S>& w) {
 }
 
 /// log of a rotation matrix as a rotation vector (angle ≤ π). Robust near 0
-/// and π.
+/// and π: the angle is atan2(sin θ, cos θ) from the skew and trace parts
+/// (acos of the trace alone loses half the digits near 0 and π), and near π
+/// the axis comes from the symmetric part  (R + Rᵀ)/2 = cos θ I + (1 − cos θ) aaᵀ,
+/// which holds for every θ (not only at θ = π).
 template <class S>
 Vector3<S> so3_log(const Matrix3<S>& R) {
-  using std::acos;
-  using std::sin;
+  using std::atan2;
   using std::sqrt;
-  const S c = clamp((R.trace() - S(1)) / S(2), S(-1), S(1));
-  const Vector3<S> v(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
-  const S th = acos(c);
+  const S c = clamp((R.trace() - S(1)) / S(2), S(-1), S(1));                    // cos θ
+  const Vector3<S> v(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));  // 2 sin θ · a
+  const S sn = cst<S>(0.5) * v.norm();                                          // sin θ ≥ 0
+  const S th = atan2(sn, c);
   if (th < cst<S>(1e-4)) return cst<S>(0.5) * (S(1) + th * th / cst<S>(6)) * v;
-  if (th < cst<S>(3.14159265358979323846) - cst<S>(1e-3)) return (th / (S(2) * sin(th))) * v;
-  // Near π: axis from the diagonal of R = 2aaᵀ − I (+ sign from v).
+  if (th < cst<S>(3.14159265358979323846) - cst<S>(1e-3)) return (th / (S(2) * sn)) * v;
+  // Near π: a from the symmetric part (largest diagonal entry first), sign
+  // from v.
+  const S one_minus_c = S(1) - c;  // ≥ 2 − 1e-6 here
   Vector3<S> a;
   int k = 0;
   if (R(1, 1) > R(k, k)) k = 1;
   if (R(2, 2) > R(k, k)) k = 2;
-  a(k) = sqrt(max_of((R(k, k) + S(1)) / S(2), S(0)));
+  a(k) = sqrt(max_of((R(k, k) - c) / one_minus_c, S(0)));
   for (int i = 0; i < 3; ++i)
-    if (i != k) a(i) = (R(i, k) + R(k, i)) / (cst<S>(4) * a(k));
+    if (i != k) a(i) = (R(i, k) + R(k, i)) / (S(2) * one_minus_c * a(k));
   a.normalize();
   if (a.dot(v) < S(0)) a = -a;
   return th * a;
