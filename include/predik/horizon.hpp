@@ -123,6 +123,7 @@ struct RolloutResult {
 /// `PathSample<S> sample(S t) const` (e.g. PosePath).
 template <class Task, class S, int N, class Cost, class Path>
 struct Ocp {
+  using Scalar = S;
   using JointVector = Eigen::Matrix<S, N, 1>;
   static constexpr int M = Task::dim;
   const ChainModel<S, N>* model = nullptr;
@@ -340,8 +341,10 @@ OcpProblem<O, WS> make_problem(const O& ocp, WS& ws) {
 /// Prepare a workspace for a solve from state (q0, u0) at t0 with the given
 /// input sequence already in ws.input (e.g. zeros or a shifted warm start).
 template <class Task, class S, int N, int H, Level L, KinematicsPolicy P>
-Status horizon_reset(HorizonWorkspace<Task, S, N, H, L, P>& ws, const Eigen::Matrix<S, N, 1>& q0,
-                     const Eigen::Matrix<S, N, 1>& u0, const S& t0) {
+Status horizon_reset(HorizonWorkspace<Task, S, N, H, L, P>& ws,
+                     const typename HorizonWorkspace<Task, S, N, H, L, P>::JointVector& q0,
+                     const typename HorizonWorkspace<Task, S, N, H, L, P>::JointVector& u0,
+                     const typename HorizonWorkspace<Task, S, N, H, L, P>::Scalar& t0) {
   if (!all_finite(q0) || !all_finite(u0) || !is_finite(t0)) return Status::not_finite_input;
   ws.q[0] = q0;
   if constexpr (L == Level::acceleration) ws.u[0] = u0;

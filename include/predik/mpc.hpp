@@ -158,8 +158,10 @@ class MpcController {
 template <class Task, class S, int N, class Cost, class Path, int H, Level L, KinematicsPolicy P,
           class Budget = NoBudget>
 CgResult<S> global_solve(const Ocp<Task, S, N, Cost, Path>& ocp, HorizonWorkspace<Task, S, N, H, L, P>& ws,
-                         const Eigen::Matrix<S, N, 1>& q0, const Eigen::Matrix<S, N, 1>& u0,
-                         const S& t0, const CgOptions<S>& options, CgState<S>& state,
+                         const typename Ocp<Task, S, N, Cost, Path>::JointVector& q0,
+                         const typename Ocp<Task, S, N, Cost, Path>::JointVector& u0,
+                         const typename Ocp<Task, S, N, Cost, Path>::Scalar& t0,
+                         const CgOptions<S>& options, CgState<S>& state,
                          Budget&& budget = Budget{}) {
   CgResult<S> res;
   const Status v = ocp.validate();
