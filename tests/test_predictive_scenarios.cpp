@@ -1,0 +1,422 @@
+// The predictive solver on the reference scenarios (shared scenarios.md):
+// exact gradients, CG vs steepest descent (paper Fig. 4), global optimum
+// (Fig. 2, 3), acceleration-level MPC (Fig. 3, 5–7).
+//
+// Figures are printed with MESSAGE (run the executable with -s, or ctest
+// -V) so that the closing notes quote numbers the tests saw.
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "predik/mpc.hpp"
+#include "scenarios.hpp"
+
+using namespace predik;
+using scenarios::Crops9SelfCollision;
+using scenarios::Planar4Obstacle;
+
+namespace {
+
+/// What a run of any method is judged by (the same for all methods).
+struct RunFigures {
+  double cost = 0;           ///< Φ = h Σ (q̇ᵀq̇ + C(q))  (scenario stage cost)
+  double peak_energy = 0;    ///< max E
+  double mean_energy = 0;
+  double min_distance = 1e9; ///< min over steps and pairs of d
+  double max_position_error = 0;
+  double max_orientation_error = 0;
+  double max_qdd = 0;        ///< max |q̈| (finite differences of q̇)
+  int iterations = 0;
+  bool ok = true;
+};
+
+/// Accumulates RunFigures from the sequence of (t_k, q_k, q̇_k).
+template <class Sc>
+struct Recorder {
+  using S = typename Sc::Scalar;
+  using JV = typename Sc::JointVector;
+  const Sc& sc;
+  RunFigures fig{};
+  JV prev_qdot = JV::Zero();
+  bool have_prev = false;
+  int count = 0;
+
+  void add(const S& t, const JV& q, const JV& qdot) {
+    ChainData<S, Sc::dof> fk;
+    if (forward_kinematics(sc.model, fk, q) != Status::ok) {
+      fig.ok = false;
+      return;
+    }
+    typename Sc::CData cd;
+    (void)collision_distances(sc.collision, sc.model, fk, cd);
+    fig.min_distance = std::min(fig.min_distance, static_cast<double>(cd.min_distance));
+    const PathSample<S> ref = sc.path.sample(t);
+    fig.max_position_error =
+        std::max(fig.max_position_error, static_cast<double>((ref.p - fk.tool.p).norm()));
+    if constexpr (Sc::Task::dim == 6) {
+      const Vector3<S> w = so3_log(Matrix3<S>(fk.tool.R.transpose() * ref.R));
+      fig.max_orientation_error = std::max(fig.max_orientation_error, static_cast<double>(w.norm()));
+    }
+    const double e = static_cast<double>(Sc::pseudoenergy(qdot));
+    fig.peak_energy = std::max(fig.peak_energy, e);
+    fig.mean_energy += e;
+    JV g = JV::Zero();
+    const S c = sc.cost.add(sc.model, fk, q, g);
+    fig.cost += static_cast<double>(sc.h * (qdot.squaredNorm() + c));
+    if (have_prev)
+      fig.max_qdd = std::max(fig.max_qdd, static_cast<double>(((qdot - prev_qdot) / sc.h).cwiseAbs().maxCoeff()));
+    prev_qdot = qdot;
+    have_prev = true;
+    ++count;
+  }
+  RunFigures done() {
+    if (count > 0) fig.mean_energy /= count;
+    return fig;
+  }
+};
+
+/// min-norm (alpha = 0) or local (alpha = 1) baseline over the scenario.
+template <class Sc>
+RunFigures run_local(const Sc& sc, double alpha) {
+  using S = typename Sc::Scalar;
+  LocalIkData<S, Sc::dof, typename Sc::Task> data;
+  auto params = sc.params;
+  params.alpha = static_cast<S>(alpha);
+  typename Sc::JointVector q = sc.q0;
+  Recorder<Sc> rec{sc};
+  const auto r = local_ik_run<typename Sc::Task>(
+      sc.model, data, sc.path, q, S(0), sc.h, sc.steps, params, sc.cost,
+      [&](int k, const S& t, const auto& qk, const auto& qd, auto&) {
+        if (k < sc.steps) rec.add(t, qk, qd);
+      });
+  RunFigures f = rec.done();
+  f.ok = f.ok && !is_error(r.status);
+  return f;
+}
+
+template <class Sc, int H, Level L>
+using ScWorkspace = HorizonWorkspace<typename Sc::Task, typename Sc::Scalar, Sc::dof, H, L,
+                                     KinematicsPolicy::cache>;
+template <class Sc>
+using ScOcp = Ocp<typename Sc::Task, typename Sc::Scalar, Sc::dof, typename Sc::Cost, typename Sc::Path>;
+
+template <class Sc>
+ScOcp<Sc> make_ocp(const Sc& sc, double c_a) {
+  ScOcp<Sc> ocp;
+  ocp.model = &sc.model;
+  ocp.path = &sc.path;
+  ocp.cost = sc.cost;
+  ocp.params.h = sc.h;
+  ocp.params.c_v = 1;
+  ocp.params.c_a = c_a;
+  ocp.params.ik = sc.params;
+  return ocp;
+}
+
+/// Figures of the states stored in a workspace (global solve).
+template <class Sc, class WS>
+RunFigures figures_of(const Sc& sc, const WS& ws) {
+  Recorder<Sc> rec{sc};
+  for (int k = 0; k < WS::steps; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    rec.add(sc.h * k, ws.q[uk], ((ws.q[uk + 1] - ws.q[uk]) / sc.h).eval());
+  }
+  return rec.done();
+}
+
+/// Closed-loop MPC over the scenario: the setpoints are applied, the next
+/// cycle starts from them.
+template <int H, Level L, class Sc>
+RunFigures run_mpc(const Sc& sc, double c_a, int iterations_per_cycle) {
+  using S = typename Sc::Scalar;
+  using Ctrl = MpcController<typename Sc::Task, S, Sc::dof, H, L, KinematicsPolicy::cache,
+                             typename Sc::Cost, typename Sc::Path>;
+  static Ctrl mpc;  // large: static storage
+  MpcOptions<S> opt;
+  opt.iterations_per_cycle = iterations_per_cycle;
+  opt.steps_per_cycle = 1;
+  REQUIRE(mpc.init(make_ocp(sc, c_a), opt) == Status::ok);
+  typename Sc::JointVector q = sc.q0, u = Sc::JointVector::Zero();
+  Recorder<Sc> rec{sc};
+  RunFigures f;
+  for (int k = 0; k < sc.steps; ++k) {
+    const S t = sc.h * k;
+    const auto out = mpc.step(q, u, t);
+    if (is_error(out.status)) {
+      rec.fig.ok = false;
+      break;
+    }
+    rec.add(t, q, out.qdot);
+    rec.fig.iterations += out.cg.iterations;
+    q = out.q;
+    u = out.u;
+  }
+  return rec.done();
+}
+
+void report(const std::string& name, const RunFigures& f) {
+  MESSAGE(name << ": cost " << f.cost << "  peak E " << f.peak_energy << "  mean E " << f.mean_energy
+               << "  min d " << f.min_distance << "  max pos err " << f.max_position_error
+               << "  max ori err " << f.max_orientation_error << "  max |qdd| " << f.max_qdd
+               << "  iterations " << f.iterations << std::string(f.ok ? "" : "  (FAILED)"));
+}
+
+/// Central finite differences of Φ against the adjoint gradient at a few
+/// inputs; returns the max error relative to the largest gradient entry.
+template <class O, class WS>
+double gradient_error(const O& ocp, WS& ws, double eps) {
+  auto problem = make_problem(ocp, ws);
+  REQUIRE(problem.trial(0.0).status == Status::ok);
+  REQUIRE(problem.gradient().status == Status::ok);
+  double max_err = 0, max_g = 0;
+  for (int k = 0; k < WS::steps; k += 3) {
+    for (int i = 0; i < WS::dof; ++i) {
+      auto& x = ws.input[static_cast<std::size_t>(k)](i);
+      const double saved = x;
+      x = saved + eps;
+      const double cp = ocp.rollout(ws, 0.0).cost;
+      x = saved - eps;
+      const double cm = ocp.rollout(ws, 0.0).cost;
+      x = saved;
+      const double fd = (cp - cm) / (2 * eps);
+      max_err = std::max(max_err, std::abs(fd - ws.gradient[static_cast<std::size_t>(k)](i)));
+      max_g = std::max(max_g, std::abs(fd));
+    }
+  }
+  return max_err / max_g;
+}
+
+/// Step at which the min-norm run comes closest to a collision.
+template <class Sc>
+int min_norm_closest_step(const Sc& sc) {
+  using S = typename Sc::Scalar;
+  LocalIkData<S, Sc::dof, typename Sc::Task> data;
+  auto params = sc.params;
+  params.alpha = 0;
+  typename Sc::JointVector q = sc.q0;
+  int best = 0;
+  double best_d = 1e9;
+  (void)local_ik_run<typename Sc::Task>(
+      sc.model, data, sc.path, q, S(0), sc.h, sc.steps, params, NoCost{},
+      [&](int k, const S&, const auto&, const auto&, auto& d) {
+        typename Sc::CData cd;
+        (void)collision_distances(sc.collision, sc.model, d.fk, cd);
+        if (cd.min_distance < best_d) {
+          best_d = cd.min_distance;
+          best = k;
+        }
+      });
+  return best;
+}
+
+/// State of the min-norm run at step `step` (close to a collision, where
+/// the costs are active).
+template <class Sc>
+typename Sc::JointVector min_norm_state_at(const Sc& sc, int step) {
+  using S = typename Sc::Scalar;
+  LocalIkData<S, Sc::dof, typename Sc::Task> data;
+  auto params = sc.params;
+  params.alpha = 0;
+  typename Sc::JointVector q = sc.q0;
+  (void)local_ik_run<typename Sc::Task>(sc.model, data, sc.path, q, S(0), sc.h, step, params,
+                                        NoCost{}, [](int, const S&, const auto&, const auto&, auto&) {});
+  return q;
+}
+
+template <int H, Level L, class Sc>
+void check_gradient(const Sc& sc, const std::string& name) {
+  const int start_step = std::max(0, min_norm_closest_step(sc) - H / 2);
+  static ScWorkspace<Sc, H, L> ws;
+  auto ocp = make_ocp(sc, 0.05);
+  ocp.params.terminal_cost = 0.5;
+  ocp.params.terminal_velocity = 0.2;
+  std::mt19937 rng(7);
+  std::normal_distribution<double> nd(0.0, 0.3);
+  for (auto& x : ws.input)
+    for (int i = 0; i < Sc::dof; ++i) x(i) = nd(rng);
+  typename Sc::JointVector u0;
+  for (int i = 0; i < Sc::dof; ++i) u0(i) = nd(rng);
+  const auto q0 = min_norm_state_at(sc, start_step);
+  REQUIRE(horizon_reset(ws, q0, u0, sc.h * start_step) == Status::ok);
+  // The costs are active on this horizon: check it.
+  REQUIRE(ocp.rollout(ws, 0.0).status == Status::ok);
+  double c_max = 0;
+  for (int k = 0; k < H; ++k) {
+    ChainData<double, Sc::dof> fk;
+    (void)forward_kinematics(sc.model, fk, ws.q[static_cast<std::size_t>(k)]);
+    typename Sc::JointVector g = Sc::JointVector::Zero();
+    c_max = std::max(c_max, sc.cost.add(sc.model, fk, ws.q[static_cast<std::size_t>(k)], g));
+  }
+  REQUIRE(c_max > 0.0);
+  const double err = gradient_error(ocp, ws, 1e-6);
+  MESSAGE(name << " from step " << start_step << ": max |adjoint − central FD| / max |FD| = " << err
+               << " (peak stage C = " << c_max << ")");
+  CHECK(err < 1e-6);
+}
+
+}  // namespace
+
+TEST_CASE("horizon gradient equals finite differences: planar4, both levels") {
+  static const Planar4Obstacle<double> sc;
+  REQUIRE(sc.status == Status::ok);
+  check_gradient<40, Level::velocity>(sc, "planar4 velocity level");
+  check_gradient<40, Level::acceleration>(sc, "planar4 acceleration level");
+}
+
+TEST_CASE("horizon gradient equals finite differences: crops9, both levels") {
+  static const Crops9SelfCollision<double> sc;
+  REQUIRE(sc.status == Status::ok);
+  check_gradient<30, Level::velocity>(sc, "crops9 velocity level");
+  check_gradient<30, Level::acceleration>(sc, "crops9 acceleration level");
+}
+
+TEST_CASE("CG needs at most a third of steepest descent's iterations (paper Fig. 4)") {
+  // Whole-trajectory problem on the acceleration level (c_a = 0.01): the
+  // input is integrated twice, the problem is ill-conditioned, and this is
+  // where conjugate directions pay off (on the velocity level both converge
+  // in a handful of iterations).
+  static const Planar4Obstacle<double> sc;
+  static ScWorkspace<Planar4Obstacle<double>, 400, Level::acceleration> ws;
+  const auto ocp = make_ocp(sc, 0.01);
+  auto run = [&](CgMethod m, std::vector<double>& hist) {
+    for (auto& x : ws.input) x.setZero();
+    CgState<double> st;
+    CgOptions<double> opt;
+    opt.method = m;
+    opt.max_iterations = 400;
+    opt.relative_tolerance = 1e-12;
+    const auto r = global_solve(ocp, ws, sc.q0, Planar4Obstacle<double>::JointVector::Zero(), 0.0, opt, st,
+                                [&](int, double c) {
+                                  hist.push_back(c);
+                                  return true;
+                                });
+    hist.push_back(r.cost);
+    return r;
+  };
+  std::vector<double> fr, sd, pr;
+  const auto rfr = run(CgMethod::fletcher_reeves, fr);
+  const auto rpr = run(CgMethod::polak_ribiere, pr);
+  const auto rsd = run(CgMethod::steepest_descent, sd);
+  const double best = std::min({rfr.cost, rpr.cost, rsd.cost});
+  auto iterations_to = [&](const std::vector<double>& h) {
+    for (std::size_t j = 0; j < h.size(); ++j)
+      if (h[j] <= best * (1 + 1e-3)) return static_cast<int>(j);
+    return static_cast<int>(h.size()) + 1000;  // never reached
+  };
+  const int ifr = iterations_to(fr), ipr = iterations_to(pr), isd = iterations_to(sd);
+  MESSAGE("Fig. 4: best cost " << best << "; iterations to within 1e-3: CG (Fletcher-Reeves) " << ifr
+                               << ", CG (Polak-Ribiere+) " << ipr << ", steepest descent " << isd
+                               << std::string(isd > 400 ? " (not reached in 400)" : ""));
+  CHECK(3 * ifr <= isd);
+  CHECK(3 * ipr <= isd);
+}
+
+TEST_CASE("global solve beats the local baseline: planar4_obstacle (paper Fig. 2, 3)") {
+  static const Planar4Obstacle<double> sc;
+  const RunFigures mn = run_local(sc, 0.0);
+  const RunFigures lo = run_local(sc, 1.0);
+  static ScWorkspace<Planar4Obstacle<double>, 400, Level::velocity> ws;
+  for (auto& x : ws.input) x.setZero();
+  CgState<double> st;
+  CgOptions<double> opt;
+  opt.max_iterations = 200;
+  opt.relative_tolerance = 1e-9;
+  const auto r = global_solve(make_ocp(sc, 0.0), ws, sc.q0, Planar4Obstacle<double>::JointVector::Zero(), 0.0,
+                              opt, st);
+  REQUIRE(!is_error(r.status));
+  RunFigures gl = figures_of(sc, ws);
+  gl.iterations = r.iterations;
+  report("planar4 min-norm", mn);
+  report("planar4 local", lo);
+  report("planar4 global", gl);
+  CHECK(gl.cost < lo.cost);
+  CHECK(gl.cost < mn.cost);
+  CHECK(gl.peak_energy <= 0.5 * lo.peak_energy);
+  CHECK(gl.min_distance > 0.0);
+  CHECK(gl.max_position_error <= 1e-3);
+}
+
+TEST_CASE("global solve beats the local baseline: crops9_self_collision") {
+  static const Crops9SelfCollision<double> sc;
+  const RunFigures mn = run_local(sc, 0.0);
+  const RunFigures lo = run_local(sc, 1.0);
+  static ScWorkspace<Crops9SelfCollision<double>, 350, Level::velocity> ws;
+  for (auto& x : ws.input) x.setZero();
+  CgState<double> st;
+  CgOptions<double> opt;
+  opt.max_iterations = 300;
+  opt.relative_tolerance = 1e-9;
+  const auto r = global_solve(make_ocp(sc, 0.0), ws, sc.q0, Crops9SelfCollision<double>::JointVector::Zero(),
+                              0.0, opt, st);
+  REQUIRE(!is_error(r.status));
+  RunFigures gl = figures_of(sc, ws);
+  gl.iterations = r.iterations;
+  report("crops9 min-norm", mn);
+  report("crops9 local", lo);
+  report("crops9 global", gl);
+  CHECK(gl.cost < lo.cost);
+  CHECK(gl.cost < mn.cost);
+  CHECK(gl.peak_energy <= 0.5 * lo.peak_energy);
+  CHECK(gl.min_distance > 0.0);
+  CHECK(gl.max_position_error <= 1e-3);
+  CHECK(gl.max_orientation_error <= 1e-2);
+}
+
+TEST_CASE("acceleration-level MPC: planar4_obstacle, horizons 0.15 s, 0.5 s, 2 s (paper Fig. 3, 5, 6)") {
+  static const Planar4Obstacle<double> sc;
+  const RunFigures lo = run_local(sc, 1.0);
+  report("planar4 local", lo);
+  const RunFigures a15 = run_mpc<15, Level::acceleration>(sc, 0.01, 1);
+  const RunFigures a50 = run_mpc<50, Level::acceleration>(sc, 0.01, 1);
+  const RunFigures a200 = run_mpc<200, Level::acceleration>(sc, 0.01, 1);
+  // Fig. 5 vs 6 (the planar example): once the optimizer is given enough
+  // iterations per cycle to move the plan, the velocity level's first input
+  // jumps from cycle to cycle (nothing ties it to the applied q̇), while the
+  // acceleration level's state continuity keeps q̇ smooth. With one
+  // iteration per cycle both change little per cycle; compared at
+  // 5 iterations per cycle and the 0.5 s horizon.
+  const RunFigures a50x5 = run_mpc<50, Level::acceleration>(sc, 0.01, 5);
+  const RunFigures v50x5 = run_mpc<50, Level::velocity>(sc, 0.0, 5);
+  report("planar4 MPC acc 0.15 s", a15);
+  report("planar4 MPC acc 0.5 s", a50);
+  report("planar4 MPC acc 2 s", a200);
+  report("planar4 MPC acc 0.5 s, 5 it/cycle", a50x5);
+  report("planar4 MPC vel 0.5 s, 5 it/cycle", v50x5);
+  CHECK(a200.ok);
+  CHECK(a200.min_distance > 0.0);
+  CHECK(a200.peak_energy <= 0.5 * lo.peak_energy);
+  CHECK(a200.cost < lo.cost);
+  CHECK(a200.max_position_error <= 1e-3);
+  CHECK(a50x5.min_distance > 0.0);
+  CHECK(5 * a50x5.max_qdd <= v50x5.max_qdd);  // Fig. 5 vs Fig. 6
+}
+
+TEST_CASE("acceleration-level MPC: crops9_self_collision, horizons 0.15 s, 0.5 s, 2 s (paper Fig. 7)") {
+  static const Crops9SelfCollision<double> sc;
+  const RunFigures lo = run_local(sc, 1.0);
+  report("crops9 local", lo);
+  const RunFigures a15 = run_mpc<15, Level::acceleration>(sc, 0.01, 1);
+  const RunFigures a50 = run_mpc<50, Level::acceleration>(sc, 0.01, 1);
+  const RunFigures a200 = run_mpc<200, Level::acceleration>(sc, 0.01, 1);
+  // Velocity vs acceleration level at 5 iterations per cycle, reported (the
+  // paper's Fig. 5/6 comparison is for the planar example, asserted there;
+  // on crops9 at the 2 s horizon both levels stay smooth).
+  const RunFigures a200x5 = run_mpc<200, Level::acceleration>(sc, 0.01, 5);
+  const RunFigures v200x5 = run_mpc<200, Level::velocity>(sc, 0.0, 5);
+  report("crops9 MPC acc 0.15 s", a15);
+  report("crops9 MPC acc 0.5 s", a50);
+  report("crops9 MPC acc 2 s", a200);
+  report("crops9 MPC acc 2 s, 5 it/cycle", a200x5);
+  report("crops9 MPC vel 2 s, 5 it/cycle", v200x5);
+  CHECK(a200.ok);
+  CHECK(a200.min_distance > 0.0);
+  CHECK(a200.peak_energy <= 0.5 * lo.peak_energy);
+  CHECK(a200.cost < lo.cost);
+  CHECK(a200.max_position_error <= 1e-3);
+  CHECK(a200.max_orientation_error <= 1e-2);
+  CHECK(a200x5.min_distance > 0.0);
+}
