@@ -120,7 +120,9 @@ struct RolloutResult {
 
 /// The OCP: robot, path, configuration cost and parameters, with rollout and
 /// adjoint gradient over a workspace. `Path` is any type with
-/// `PathSample<S> sample(S t) const` (e.g. PosePath).
+/// `PathSample<S> sample(S t) const` (e.g. PosePath); `Cost` any
+/// configuration cost of costs.hpp (value() in rollouts, add() in the
+/// backward pass).
 template <class Task, class S, int N, class Cost, class Path>
 struct Ocp {
   using Scalar = S;
@@ -159,10 +161,10 @@ struct Ocp {
     return ps;
   }
 
-  /// Configuration cost C(q) (value only) using the node's FK.
+  /// Configuration cost C(q) (value only: the line search's rollouts need
+  /// no gradient) using the node's FK.
   S config_cost(const ChainData<S, N>& fk, const JointVector& q) const {
-    JointVector scratch = JointVector::Zero();
-    return cost.add(*model, fk, q, scratch);
+    return cost.value(*model, fk, q);
   }
 
   static JointVector project(const OcpParams<S, N>& p, const JointVector& x) {
