@@ -97,9 +97,11 @@ RunFigures run_and_measure(const predik::ChainModel<S, N>& model, const predik::
 // start = centre + U(−0.6, 0.6)·half-range per joint, goal = start +
 // U(−0.3, 0.3) on joints 1–8 with one revolute joint set 0.1–0.4 rad past one
 // of its limits; the pose task FK(start) → FK(goal) was kept when min-norm
-// leaves the limits and the joint-limit law does not. Seed 10 (values rounded
-// to 0.01) is the first whose offending joint is a revolute one (joint 4,
-// wrist z, ±2.8): min-norm winds it to ≈ +2.99 (0.19 rad past the limit),
+// leaves the limits and the joint-limit law does not (hits: seeds 3, 9, 10,
+// ...; seed 3's offender is the prismatic lift, seed 9's joint 7 only 0.06 rad
+// past its limit). Seed 10 (values rounded to 0.01) is the first hit with a
+// revolute joint well past its limit (joint 4, wrist z, ±2.8): min-norm
+// winds it to ≈ +2.99 (0.19 rad past the limit),
 // while the joint-limit cost (α = 1, weight 1, thresholds at 0.9 half-range)
 // parks it at ≈ 2.70 and uses the other joints of the 3-D nullspace instead.
 // The goal configuration itself violates joint 4 (−2.99) and only defines
