@@ -29,6 +29,7 @@
 #include <array>
 
 #include "predik/chain.hpp"
+#include "predik/self_collision.hpp"
 
 namespace predik {
 namespace robots {
@@ -89,6 +90,92 @@ Eigen::Matrix<S, crops9_dof, 1> crops9_qB() {
   q << cst<S>(0.30), cst<S>(-1.75), cst<S>(0.18), cst<S>(1.65), cst<S>(-0.13), cst<S>(-0.12),
       cst<S>(0.71), cst<S>(-1.33), cst<S>(0.47);
   return q;
+}
+
+
+// --- self-collision model of crops9_self_collision (scenarios.md) --------------
+//
+// Link k (k = 0..8) is a capsule along its offset F_k in frame k: from the
+// origin of frame k (after joint k's motion) to F_k, i.e. to the origin of
+// frame k+1 (link 0: (0, 0, q0) → (0.05, 0, q0 + 0.10) in the world; link 8
+// is the tool). Radii 0.05 m for links 0–3, 0.04 m for links 4–8. The lift
+// column is a fixed capsule (0, 0, −0.2)–(0, 0, 0.1), radius 0.08 (body 9).
+// Pairs: all link pairs with |i − j| ≥ 2 and the column vs links 2..8, minus
+// L0–L2, L3–L5, L4–L6, L5–L7, L6–L8 (always within the activation distance:
+// their middle link is shorter than r1 + r2 + d_a) → 30 pairs.
+
+constexpr int crops9_collision_links = crops9_dof;
+constexpr int crops9_collision_obstacles = 1;
+constexpr int crops9_column_body = crops9_collision_links;  ///< body index of the column
+constexpr std::array<double, crops9_dof> crops9_link_radii{
+    {0.05, 0.05, 0.05, 0.05, 0.04, 0.04, 0.04, 0.04, 0.04}};
+constexpr double crops9_column_bottom[3] = {0.0, 0.0, -0.2};
+constexpr double crops9_column_top[3] = {0.0, 0.0, 0.1};
+constexpr double crops9_column_radius = 0.08;
+/// Collision cost Eq. (38) of the scenario: d_a and s.
+constexpr double crops9_collision_activation_distance = 0.10;
+constexpr double crops9_collision_weight = 1000.0;
+
+namespace detail {
+/// The link pairs excluded by the allowed-collision matrix.
+constexpr bool crops9_pair_excluded(int i, int j) {
+  return (i == 0 && j == 2) || (i == 3 && j == 5) || (i == 4 && j == 6) || (i == 5 && j == 7) ||
+         (i == 6 && j == 8);
+}
+/// Visits the pairs in order: link pairs (i < j) row by row, then column pairs.
+template <class F>
+constexpr void crops9_for_each_pair(F&& f) {
+  for (int i = 0; i < crops9_dof; ++i)
+    for (int j = i + 2; j < crops9_dof; ++j)
+      if (!crops9_pair_excluded(i, j)) f(i, j);
+  for (int k = 2; k < crops9_dof; ++k) f(k, crops9_column_body);
+}
+constexpr int crops9_count_pairs() {
+  int n = 0;
+  crops9_for_each_pair([&n](int, int) { ++n; });
+  return n;
+}
+}  // namespace detail
+
+constexpr int crops9_collision_pairs = detail::crops9_count_pairs();
+static_assert(crops9_collision_pairs == 30, "scenarios.md: the crops9 model has 30 pairs");
+
+/// The pair list (body indices: links 0..8, column 9), built at compile time.
+constexpr std::array<CollisionPair, crops9_collision_pairs> crops9_collision_pair_list() {
+  std::array<CollisionPair, crops9_collision_pairs> pairs{};
+  std::size_t n = 0;
+  detail::crops9_for_each_pair([&pairs, &n](int i, int j) {
+    pairs[n].first = static_cast<std::int16_t>(i);
+    pairs[n].second = static_cast<std::int16_t>(j);
+    ++n;
+  });
+  return pairs;
+}
+static_assert(collision_pairs_valid(crops9_collision_pair_list(), crops9_collision_links,
+                                    crops9_collision_obstacles),
+              "crops9 pair indices out of range");
+
+template <class S>
+using Crops9CollisionModel =
+    CollisionModel<S, crops9_collision_links, crops9_collision_obstacles, crops9_collision_pairs>;
+
+template <class S>
+Crops9CollisionModel<S> crops9_collision_model() {
+  Crops9CollisionModel<S> m;
+  for (std::size_t k = 0; k < static_cast<std::size_t>(crops9_dof); ++k) {
+    const Vector3<S> f(cst<S>(crops9_offsets[k][0]), cst<S>(crops9_offsets[k][1]),
+                       cst<S>(crops9_offsets[k][2]));
+    m.links[k] = LinkBody<S>::capsule(static_cast<int>(k), Vector3<S>::Zero(), f,
+                                      cst<S>(crops9_link_radii[k]));
+  }
+  m.obstacles[0] = ObstacleBody<S>::capsule(
+      Vector3<S>(cst<S>(crops9_column_bottom[0]), cst<S>(crops9_column_bottom[1]),
+                 cst<S>(crops9_column_bottom[2])),
+      Vector3<S>(cst<S>(crops9_column_top[0]), cst<S>(crops9_column_top[1]),
+                 cst<S>(crops9_column_top[2])),
+      cst<S>(crops9_column_radius));
+  m.pairs = crops9_collision_pair_list();
+  return m;
 }
 
 }  // namespace robots

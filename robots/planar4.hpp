@@ -6,6 +6,7 @@
 #pragma once
 
 #include "predik/chain.hpp"
+#include "predik/self_collision.hpp"
 
 namespace predik {
 namespace robots {
@@ -36,6 +37,42 @@ Eigen::Matrix<S, planar4_dof, 1> planar4_q0() {
   Eigen::Matrix<S, planar4_dof, 1> q;
   q << cst<S>(1.62111223), cst<S>(-0.53937997), cst<S>(-0.79051858), cst<S>(-0.89604385);
   return q;
+}
+
+
+// --- collision model of planar4_obstacle (scenarios.md) ------------------------
+//
+// Links 3 and 4 of the paper's figure (from joint 3 to joint 4 and from
+// joint 4 to the end effector) are chain links 2 and 3: capsules of radius
+// 0.05 from the origin of frame k to (1, 0, 0) in frame k. The obstacle is a
+// sphere (the paper's circle) with centre (1.4, 0.55, 0) and radius 0.2.
+// Pairs (link body, obstacle): d = segment-to-centre distance − 0.2 − 0.05,
+// normal from the link towards the obstacle.
+
+constexpr double planar4_link_radius = 0.05;
+constexpr double planar4_obstacle_center[3] = {1.4, 0.55, 0.0};
+constexpr double planar4_obstacle_radius = 0.2;
+/// Collision cost Eq. (38) of the scenario: d_a and s.
+constexpr double planar4_collision_activation_distance = 0.35;
+constexpr double planar4_collision_weight = 200.0;
+
+template <class S>
+using Planar4CollisionModel = CollisionModel<S, 2, 1, 2>;
+
+template <class S>
+Planar4CollisionModel<S> planar4_collision_model() {
+  Planar4CollisionModel<S> m;
+  const S l = cst<S>(planar4_link_length);
+  const S r = cst<S>(planar4_link_radius);
+  for (std::size_t i = 0; i < 2; ++i)
+    m.links[i] = LinkBody<S>::capsule(static_cast<int>(i) + 2, Vector3<S>::Zero(),
+                                      Vector3<S>(l, S(0), S(0)), r);
+  m.obstacles[0] = ObstacleBody<S>::sphere(
+      Vector3<S>(cst<S>(planar4_obstacle_center[0]), cst<S>(planar4_obstacle_center[1]),
+                 cst<S>(planar4_obstacle_center[2])),
+      cst<S>(planar4_obstacle_radius));
+  m.pairs = {{CollisionPair{0, 2}, CollisionPair{1, 2}}};
+  return m;
 }
 
 }  // namespace robots
