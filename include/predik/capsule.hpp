@@ -160,7 +160,7 @@ struct SegmentPairClosest {
 /// the caller clamps it up on the cold path). Never divides by zero and never
 /// produces NaN for finite, in-range input.
 template <class S>
-inline void segment_pair_core(const Vector3<S>& d1, const Vector3<S>& d2, const Vector3<S>& r,
+EIGEN_ALWAYS_INLINE void segment_pair_core(const Vector3<S>& d1, const Vector3<S>& d2, const Vector3<S>& r,
                               const S& a, const S& e, const S& scale2,
                               SegmentPairClosest<S>& o) noexcept {
   const S zero = cst<S>(0);
@@ -326,7 +326,7 @@ inline S max_abs(const Vector3<S>& v) noexcept {
 /// Shared tail of every query: distance, witness points and normal from a
 /// core result. `k` scales the core back (1 on the fast path).
 template <class S>
-inline void finish_segment_pair(const SegmentPairClosest<S>& o, const Vector3<S>& p1,
+EIGEN_ALWAYS_INLINE void finish_segment_pair(const SegmentPairClosest<S>& o, const Vector3<S>& p1,
                                 const Vector3<S>& d1, const Vector3<S>& p2,
                                 const Vector3<S>& d2, const S& a, const S& e,
                                 const S& scale2, const S& r1, const S& r2,
@@ -390,7 +390,7 @@ EIGEN_DONT_INLINE void segment_pair_cold(const Vector3<S>& p1, const Vector3<S>&
 
 /// Full segment-pair query with fast path and cold fallback.
 template <class S>
-inline void segment_pair_query(const Vector3<S>& p1, const Vector3<S>& q1, const Vector3<S>& p2,
+EIGEN_ALWAYS_INLINE void segment_pair_query(const Vector3<S>& p1, const Vector3<S>& q1, const Vector3<S>& p2,
                                const Vector3<S>& q2, const S& r1, const S& r2,
                                Proximity<S>& out) noexcept {
   const Vector3<S> d1 = q1 - p1;
@@ -425,7 +425,7 @@ struct PointSegmentClosest {
 /// same rule as in segment_pair_core, so both cores agree on degenerate
 /// input.
 template <class S>
-inline void point_segment_core(const Vector3<S>& w, const Vector3<S>& d, const S& dd,
+EIGEN_ALWAYS_INLINE void point_segment_core(const Vector3<S>& w, const Vector3<S>& d, const S& dd,
                                const S& scale2, PointSegmentClosest<S>& o) noexcept {
   const S zero = cst<S>(0);
   o.t = SsvLimits<S>::point2() * scale2 < dd ? clamp(w.dot(d) / dd, zero, cst<S>(1)) : zero;
