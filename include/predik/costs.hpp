@@ -6,15 +6,33 @@
 //         JointVector& grad) const;
 // returns the weighted value l(q) and adds the weighted gradient ∂l/∂q to
 // `grad` (`fk` holds forward kinematics at q, computed once by the caller and
-// shared by all terms). They plug into the local baseline's nullspace term
-// (local_ik.hpp, paper Eq. 2 with L = Σ c_i l_i) and into the predictive
-// solver's stage cost (horizon.hpp).
+// shared by all terms), and
+//   S value(const ChainModel<S,N>&, const ChainData<S,N>& fk, const JointVector& q) const;
+// returns the same value without any gradient work (the fast path for line
+// searches; for every cost below it performs the same value arithmetic as
+// add(), so the two return identical numbers). They plug into the
+// local baseline's nullspace term (local_ik.hpp, paper Eq. 2 with
+// L = Σ c_i l_i) and into the predictive solver's stage cost (horizon.hpp).
+//
+//   NoCost            l = 0
+//   JointLimitCost    Eq. (37), gradient Eq. (43)
+//   CollisionCost     Eq. (38) over the pairs of a CollisionModel
+//                     (self_collision.hpp)
+//   CostSum           l = l_A + l_B
+//
+// Velocity and input costs (functions of q̇ or û, not of q) have their own,
+// smaller interface (value(x), add(x, grad_x)):
+//   VelocityCost                Eq. (35)  l_v  = c q̇ᵀq̇
+//   NullspaceAccelerationCost   Eq. (36)  l_na = c ûᵀû
 #pragma once
+
+#include <array>
 
 #include <Eigen/Core>
 
 #include "predik/chain.hpp"
 #include "predik/config.hpp"
+#include "predik/self_collision.hpp"
 
 namespace predik {
 
@@ -23,6 +41,10 @@ struct NoCost {
   template <class S, int N>
   S add(const ChainModel<S, N>&, const ChainData<S, N>&, const Eigen::Matrix<S, N, 1>&,
         Eigen::Matrix<S, N, 1>&) const {
+    return S(0);
+  }
+  template <class S, int N>
+  S value(const ChainModel<S, N>&, const ChainData<S, N>&, const Eigen::Matrix<S, N, 1>&) const {
     return S(0);
   }
 };
@@ -81,6 +103,25 @@ struct JointLimitCost {
         JointVector& grad) const {
     return add(q, grad);
   }
+
+  /// Value of Eq. (37) times `weight` (same operations as add, no gradient).
+  S value(const JointVector& q) const {
+    S value = S(0);
+    for (int i = 0; i < N; ++i) {
+      const S qi = q(i);
+      if (upper_threshold(i) < qi) {
+        const S d = qi - upper_threshold(i);
+        value += d * d * inv_upper_span2(i);
+      } else if (qi < lower_threshold(i)) {
+        const S d = qi - lower_threshold(i);
+        value += d * d * inv_lower_span2(i);
+      }
+    }
+    return weight * value;
+  }
+  S value(const ChainModel<S, N>&, const ChainData<S, N>&, const JointVector& q) const {
+    return value(q);
+  }
 };
 
 /// Sum of two configuration costs (nest for more: CostSum<A, CostSum<B, C>>).
@@ -93,11 +134,194 @@ struct CostSum {
         const Eigen::Matrix<S, N, 1>& q, Eigen::Matrix<S, N, 1>& grad) const {
     return first.add(model, fk, q, grad) + second.add(model, fk, q, grad);
   }
+  template <class S, int N>
+  S value(const ChainModel<S, N>& model, const ChainData<S, N>& fk,
+          const Eigen::Matrix<S, N, 1>& q) const {
+    return first.value(model, fk, q) + second.value(model, fk, q);
+  }
 };
 
 template <class A, class B>
 CostSum<A, B> make_cost_sum(const A& a, const B& b) {
   return CostSum<A, B>{a, b};
 }
+
+/// Collision avoidance, paper Eq. (38), summed over the pairs of a
+/// CollisionModel (self_collision.hpp):
+///   l_c = Σ_pairs  s/3 (d_a − d)³   if d < d_a,   0 else,
+/// d the pair's signed SSV distance, d_a the activation distance, s the
+/// weight (s/3 · d_a³ is the value at contact, d = 0). Exact gradient:
+///   ∂l_c/∂q = Σ_{pairs with d < d_a}  −s (d_a − d)² ∂d/∂q,
+///   ∂d/∂q   = nᵀ (J_p(p_b) − J_p(p_a))       (self_collision.hpp),
+/// continuous at d = d_a (l_c is C² there), so the sum is C¹ in q wherever
+/// every active pair's witness points are unique.
+///
+/// The cost evaluates the distances itself from the caller's FK (no separate
+/// collision_distances call), skips the exact query of pairs whose bounding
+/// spheres are farther apart than d_a (they are provably inactive) and
+/// computes gradients only for active pairs. Its scratch (world endpoints
+/// and bounding spheres of the bodies, one Proximity) lives on the stack of
+/// add()/value(): NL·6 + NB·4 + ~13 scalars (crops9, double: ~0.9 KiB), so
+/// the cost object itself is only a pointer and two scalars — cheap to copy
+/// into an Ocp or a CostSum, no mutable state. The collision model must
+/// outlive every copy of the cost (it is not owned).
+template <class CModel>
+struct CollisionCost {
+  using Scalar = typename CModel::Scalar;
+  const CModel* model = nullptr;                          ///< not owned
+  Scalar activation_distance = cst<Scalar>(0.1);          ///< d_a [m]
+  Scalar weight = Scalar(1);                              ///< s
+
+  static CollisionCost make(const CModel& cmodel, const Scalar& d_a, const Scalar& s) {
+    CollisionCost c;
+    c.model = &cmodel;
+    c.activation_distance = d_a;
+    c.weight = s;
+    return c;
+  }
+
+  /// ok; not_initialized without a model; not_finite_input / bad_argument
+  /// for non-finite or negative d_a, s; else the model's validate().
+  Status validate() const {
+    if (model == nullptr) return Status::not_initialized;
+    if (!is_finite(activation_distance) || !is_finite(weight)) return Status::not_finite_input;
+    if (activation_distance < Scalar(0) || weight < Scalar(0)) return Status::bad_argument;
+    return model->validate();
+  }
+
+  /// Eq. (38) of one distance: s/3 (d_a − d)³ for d < d_a, else 0.
+  Scalar pair_value(const Scalar& d) const {
+    if (!(d < activation_distance)) return Scalar(0);
+    const Scalar e = activation_distance - d;
+    return weight * e * e * e / cst<Scalar>(3);
+  }
+
+  /// Value of Eq. (38) (summed over the pairs) and gradient added to grad.
+  /// The distances come from `fk` (q itself is not read). A pair that saw NaN/Inf (not possible for FK of a finite q) makes the
+  /// value highest() and adds no gradient for that pair.
+  template <int N>
+  Scalar add(const ChainModel<Scalar, N>& chain, const ChainData<Scalar, N>& fk,
+             const Eigen::Matrix<Scalar, N, 1>&, Eigen::Matrix<Scalar, N, 1>& grad) const {
+    return evaluate<true>(chain, fk, &grad);
+  }
+
+  /// Value only (no gradient work).
+  template <int N>
+  Scalar value(const ChainModel<Scalar, N>& chain, const ChainData<Scalar, N>& fk,
+               const Eigen::Matrix<Scalar, N, 1>&) const {
+    return evaluate<false>(chain, fk, static_cast<Eigen::Matrix<Scalar, N, 1>*>(nullptr));
+  }
+
+ private:
+  template <bool WithGradient, int N>
+  Scalar evaluate(const ChainModel<Scalar, N>& chain, const ChainData<Scalar, N>& fk,
+                  Eigen::Matrix<Scalar, N, 1>* grad) const {
+    using S = Scalar;
+    constexpr int NL = CModel::num_link_bodies;
+    constexpr int NB = CModel::num_bodies;
+    PREDIK_ASSERT(model != nullptr && fk.valid);
+    if (model == nullptr) return S(0);
+    std::array<Vector3<S>, static_cast<std::size_t>(NL)> a, b;
+    detail::link_body_endpoints(*model, fk, a, b);
+    // Broad phase: bounding sphere of every body (centre m = core midpoint,
+    // radius ρ = half core length + SSV radius). By the triangle inequality
+    // d ≥ |m_1 − m_2| − ρ_1 − ρ_2, so a pair with |m_1 − m_2| ≥ ρ_1 + ρ_2 + d_a
+    // has d ≥ d_a: inactive, contributes exactly 0 to value and gradient, and
+    // its exact query is skipped. (Rounding of m, ρ is ~eps·|x|; a pair it
+    // could misclassify has d_a − d = O(eps), i.e. a contribution O(s eps³).)
+    std::array<Vector3<S>, static_cast<std::size_t>(NB)> mid;
+    std::array<S, static_cast<std::size_t>(NB)> rho;
+    for (int i = 0; i < NB; ++i) {
+      const auto u = static_cast<std::size_t>(i);
+      using std::sqrt;
+      Vector3<S> d;
+      if (i < NL) {
+        mid[u] = cst<S>(0.5) * (a[u] + b[u]);
+        d = b[u] - a[u];
+      } else {
+        const auto& ob = model->obstacles[static_cast<std::size_t>(i - NL)];
+        mid[u] = cst<S>(0.5) * (ob.a + ob.b);
+        d = ob.b - ob.a;
+      }
+      rho[u] = cst<S>(0.5) * sqrt(d.squaredNorm()) + model->radius_of(i);
+    }
+    S sum = S(0);  // Σ (d_a − d)³ over active pairs
+    bool finite = true;
+    for (int k = 0; k < CModel::num_pairs; ++k) {
+      const CollisionPair& pair = model->pairs[static_cast<std::size_t>(k)];
+      const auto u1 = static_cast<std::size_t>(pair.first);
+      const auto u2 = static_cast<std::size_t>(pair.second);
+      const S reach = rho[u1] + rho[u2] + activation_distance;
+      // Not culled unless the test is decisive (a NaN fails it and goes on to
+      // the exact query, which reports it).
+      if (S(0) < reach && reach * reach <= (mid[u1] - mid[u2]).squaredNorm()) continue;
+      const Proximity<S> pr = detail::pair_proximity(*model, a, b, k);
+      if (pr.status == Status::not_finite_input) {
+        finite = false;
+        continue;
+      }
+      if (!(pr.distance < activation_distance)) continue;
+      const S e = activation_distance - pr.distance;
+      sum += e * e * e;
+      if constexpr (WithGradient) {
+        // ∂/∂q [s/3 e³] = s e² ∂e/∂q = −s e² ∂d/∂q.
+        detail::add_pair_gradient(*model, chain, fk, pair, pr, S(-(weight * e * e)), *grad);
+      }
+    }
+    if (!finite) return Eigen::NumTraits<S>::highest();
+    return weight * sum / cst<S>(3);
+  }
+};
+
+template <class CModel>
+CollisionCost<CModel> make_collision_cost(const CModel& cmodel,
+                                          const typename CModel::Scalar& d_a,
+                                          const typename CModel::Scalar& s) {
+  return CollisionCost<CModel>::make(cmodel, d_a, s);
+}
+
+/// Joint-velocity cost, paper Eq. (35):  l_v = c q̇ᵀq̇,  ∂l_v/∂q̇ = 2c q̇.
+///
+/// q̇ = f(q, u, t) is not a free variable of the OCP: the derivatives with
+/// respect to the state and the input go through the dynamics, paper
+/// Eq. (41)/(42):  ∂l_v/∂q = 2c (∂f/∂q)ᵀ q̇,  ∂l_v/∂u = 2c (∂f/∂u)ᵀ q̇.
+/// horizon.hpp never forms these: it adds 2 c_v f_k to the adjoint λ_{k+1}
+/// and pushes the sum through (∂f/∂q)ᵀ, (∂f/∂u)ᵀ = Nᵀ in one contraction
+/// (OcpParams::c_v is this cost's weight). This struct is the term itself for
+/// users (local evaluation, reporting Φ, tests).
+template <class S>
+struct VelocityCost {
+  S weight = S(1);  ///< c
+
+  template <int N>
+  S value(const Eigen::Matrix<S, N, 1>& qdot) const {
+    return weight * qdot.squaredNorm();
+  }
+  /// Returns c q̇ᵀq̇ and adds 2c q̇ to grad_qdot.
+  template <int N>
+  S add(const Eigen::Matrix<S, N, 1>& qdot, Eigen::Matrix<S, N, 1>& grad_qdot) const {
+    grad_qdot += (S(2) * weight) * qdot;
+    return value(qdot);
+  }
+};
+
+/// Nullspace-acceleration cost, paper Eq. (36):  l_na = c ûᵀû,
+/// ∂l_na/∂û = 2c û (û is the OCP's input on acceleration level, so this is
+/// its whole gradient; OcpParams::c_a is this cost's weight in horizon.hpp).
+template <class S>
+struct NullspaceAccelerationCost {
+  S weight = S(1);  ///< c
+
+  template <int N>
+  S value(const Eigen::Matrix<S, N, 1>& u_hat) const {
+    return weight * u_hat.squaredNorm();
+  }
+  /// Returns c ûᵀû and adds 2c û to grad_u_hat.
+  template <int N>
+  S add(const Eigen::Matrix<S, N, 1>& u_hat, Eigen::Matrix<S, N, 1>& grad_u_hat) const {
+    grad_u_hat += (S(2) * weight) * u_hat;
+    return value(u_hat);
+  }
+};
 
 }  // namespace predik
