@@ -1,0 +1,152 @@
+// robots/scenarios.hpp — the two reference scenarios of the shared
+// scenarios.md as ready-made setups (robot, path, initial configuration,
+// collision model, cost, step, gains), so that tests, examples and
+// benchmarks all run exactly the same problem.
+//
+//   scenarios::Planar4Obstacle<S>      planar4_obstacle (paper §II-A, Fig. 2–6)
+//   scenarios::Crops9SelfCollision<S>  crops9_self_collision (paper §IV, Fig. 7)
+//
+// Usage:
+//   const predik::scenarios::Crops9SelfCollision<double> sc;   // or ::make()
+//   LocalIkData<double, 9, decltype(sc)::Task> data;
+//   auto q = sc.q0;
+//   local_ik_run<decltype(sc)::Task>(sc.model, data, sc.path, q, 0.0, sc.h, sc.steps,
+//                                     sc.params, sc.cost, observer);
+//
+// Lifetime: the cost member points to the collision model member of the same
+// object, so a scenario is neither copyable nor movable (its address is
+// stable; `make()` returns it by guaranteed copy elision). Copies of the COST
+// (e.g. into an Ocp) are fine while the scenario object lives.
+#pragma once
+
+#include "crops9.hpp"
+#include "planar4.hpp"
+#include "predik/chain.hpp"
+#include "predik/config.hpp"
+#include "predik/costs.hpp"
+#include "predik/local_ik.hpp"
+#include "predik/self_collision.hpp"
+#include "predik/task.hpp"
+
+namespace predik {
+namespace scenarios {
+
+/// planar4_obstacle: planar 4R arm, 2-D position task on the line
+/// P0 = (2.2, 1.6) → P1 = (2.2, −1.4) in T = 4 s (quintic time law),
+/// obstacle sphere (1.4, 0.55) r 0.2 against links 3, 4 (capsules r 0.05),
+/// Eq. (38) with d_a = 0.35, s = 200; explicit Euler h = 0.01 s, 400 steps,
+/// K = 10 1/s, W = I.
+template <class S>
+struct Planar4Obstacle {
+  using Scalar = S;
+  static constexpr int dof = robots::planar4_dof;
+  using Model = ChainModel<S, dof>;
+  using JointVector = Eigen::Matrix<S, dof, 1>;
+  using Task = PositionTask<S, 2>;
+  using Path = PosePath<S, 2>;
+  using CModel = robots::Planar4CollisionModel<S>;
+  using CData = typename CModel::Data;
+  using Cost = CollisionCost<CModel>;
+
+  Model model = robots::planar4_model<S>();
+  CModel collision = robots::planar4_collision_model<S>();
+  Path path = make_line_path<S>(Vector3<S>(cst<S>(2.2), cst<S>(1.6), S(0)), Matrix3<S>::Identity(),
+                                Vector3<S>(cst<S>(2.2), cst<S>(-1.4), S(0)), Matrix3<S>::Identity(),
+                                cst<S>(4.0));
+  JointVector q0 = robots::planar4_q0<S>();
+  Cost cost = Cost::make(collision, cst<S>(robots::planar4_collision_activation_distance),
+                         cst<S>(robots::planar4_collision_weight));
+  S h = cst<S>(0.01);
+  int steps = 400;
+  /// K = 10 on both rows, W = I, α = 1 (local run); set alpha = 0 or use
+  /// NoCost for the minimum-norm run.
+  IkParams<S, dof> params = default_params();
+  /// Status of the setup (path finalize + collision-model validation); ok.
+  Status status = Status::not_initialized;
+
+  Planar4Obstacle() {
+    status = path.finalize();
+    if (status == Status::ok) status = cost.validate();
+    if (status == Status::ok) status = collision.validate(model);
+  }
+  Planar4Obstacle(const Planar4Obstacle&) = delete;
+  Planar4Obstacle& operator=(const Planar4Obstacle&) = delete;
+  static Planar4Obstacle make() { return Planar4Obstacle{}; }
+
+  static IkParams<S, dof> default_params() {
+    IkParams<S, dof> p;
+    p.gain = cst<S>(10);
+    p.alpha = S(1);
+    p.w_inv = JointVector::Ones();
+    return p;
+  }
+  /// Pseudoenergy E = q̇ᵀq̇ (all four joints).
+  static S pseudoenergy(const JointVector& qdot) { return qdot.squaredNorm(); }
+};
+
+/// crops9_self_collision: 9-DOF lift + arm, 6-D pose task A = FK(q_A) →
+/// B = FK(q_B) in 3.0 s (quintic; position on the line, orientation on the
+/// geodesic), then hold (the path rests after its end) — 3.5 s = 350 steps
+/// of h = 0.01 s. Cost L = l_c + l_l: Eq. (38) over the 30 pairs with
+/// d_a = 0.10, s = 1000, plus Eq. (37) with thresholds at centre ± 0.9 ·
+/// half-range, weight 1. K = 10 on all six rows, W = I.
+template <class S>
+struct Crops9SelfCollision {
+  using Scalar = S;
+  static constexpr int dof = robots::crops9_dof;
+  using Model = ChainModel<S, dof>;
+  using JointVector = Eigen::Matrix<S, dof, 1>;
+  using Task = PoseTask<S>;
+  using Path = PosePath<S, 2>;
+  using CModel = robots::Crops9CollisionModel<S>;
+  using CData = typename CModel::Data;
+  using Collision = CollisionCost<CModel>;
+  using JointLimits = JointLimitCost<S, dof>;
+  using Cost = CostSum<Collision, JointLimits>;
+
+  Model model = robots::crops9_model<S>();
+  CModel collision = robots::crops9_collision_model<S>();
+  JointVector q0 = robots::crops9_qA<S>();  ///< q(0) = q_A
+  Path path = make_path(model);
+  Cost cost{Collision::make(collision, cst<S>(robots::crops9_collision_activation_distance),
+                            cst<S>(robots::crops9_collision_weight)),
+            JointLimits::from_limits(model, cst<S>(0.9), S(1))};
+  S h = cst<S>(0.01);
+  int steps = 350;
+  IkParams<S, dof> params = default_params();
+  Status status = Status::not_initialized;
+
+  Crops9SelfCollision() {
+    status = path.finalize();
+    if (status == Status::ok) status = cost.first.validate();
+    if (status == Status::ok) status = collision.validate(model);
+  }
+  Crops9SelfCollision(const Crops9SelfCollision&) = delete;
+  Crops9SelfCollision& operator=(const Crops9SelfCollision&) = delete;
+  static Crops9SelfCollision make() { return Crops9SelfCollision{}; }
+
+  static IkParams<S, dof> default_params() {
+    IkParams<S, dof> p;
+    p.gain = cst<S>(10);
+    p.alpha = S(1);
+    p.w_inv = JointVector::Ones();
+    return p;
+  }
+  /// Line A → B in 3.0 s, A = FK(q_A), B = FK(q_B) (not finalized).
+  static Path make_path(const Model& m) {
+    ChainData<S, dof> fa, fb;
+    const Status sa = forward_kinematics(m, fa, robots::crops9_qA<S>());
+    const Status sb = forward_kinematics(m, fb, robots::crops9_qB<S>());
+    PREDIK_ASSERT(sa == Status::ok && sb == Status::ok);
+    static_cast<void>(sa);
+    static_cast<void>(sb);
+    return make_line_path<S>(fa.tool.p, fa.tool.R, fb.tool.p, fb.tool.R, cst<S>(3.0));
+  }
+  /// Pseudoenergy of Fig. 7: E = q̇_revᵀq̇_rev over the revolute joints 1–8.
+  static S pseudoenergy(const JointVector& qdot) {
+    return qdot.template tail<dof - 1>().squaredNorm();
+  }
+};
+
+}  // namespace scenarios
+}  // namespace predik
