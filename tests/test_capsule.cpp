@@ -4,8 +4,8 @@
 // Reference: for a fixed s the optimal t is the clamped projection of c1(s)
 // onto segment 2, so the segment distance is min over s in [0,1] of the
 // convex function F(s) = min_t |c1(s) - c2(t)|. It is minimised by
-// golden-section search to an interval of 1e-13 (plus both end points), in
-// long double, on the exact double (or float) input. It shares nothing with
+// golden-section search to an interval of 1e-16 (plus both end points), in
+// long double (64-bit mantissa, so F itself is good to ~1e-19 relative), on the exact double (or float) input. It shares nothing with
 // the implementation (no line-line solution, no parallel rule). Dense
 // sampling of s is a second sanity check of the reference on a few pairs.
 #include <doctest/doctest.h>
@@ -77,7 +77,7 @@ Ref brute_segment(const V3l& p1, const V3l& q1, const V3l& p2, const V3l& q2) {
   LD lo = 0, hi = 1;
   LD x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), t;
   LD f1 = seg_F(p1, d1, p2, d2, x1, t), f2 = seg_F(p1, d1, p2, d2, x2, t);
-  while (hi - lo > 1e-13L) {
+  while (hi - lo > 1e-16L) {
     if (f1 <= f2) {
       hi = x2;
       x2 = x1;
@@ -401,7 +401,7 @@ TEST_CASE("capsule: segment-segment distance matches brute force (double, >= 100
                      << "), max witness err / extent = " << st.max_witness
                      << ", max ||n| - 1| = " << st.max_unit);
   CHECK(st.count >= 10000);
-  CHECK(st.max_err <= 1e-12);  // observed ~1e-16; 1e-9 is the contract
+  CHECK(st.max_err <= 1e-13);  // observed ~1e-15 (5 ulps); 1e-9 is the contract
 }
 
 TEST_CASE("capsule: closest_points_segment_segment agrees with proximity and brute force") {
@@ -506,6 +506,28 @@ TEST_CASE("capsule: parallel segments get the midpoint of the overlap, continuou
     // the end points at rate <= 1 when apart; no jumps anywhere.
     CHECK(max_rate <= 1.0 + 1e-9);
   }
+}
+
+TEST_CASE("capsule: parallel rule in float (midpoint of the overlap, no jumps)") {
+  const V3f p1(0.1f, -0.2f, 0.3f), d1(0.8f, 0.4f, -0.2f);  // not axis aligned
+  const V3f off(0.f, 0.1f, 0.2f);                          // perpendicular to d1
+  float max_rate = 0;
+  V3f prev = V3f::Zero();
+  const float du = 1.0f / 512;
+  for (int i = 0; i <= 1536; ++i) {
+    const float u = -1.0f + static_cast<float>(i) * du;
+    const V3f p2 = p1 + u * d1 + off, q2 = p2 + 0.5f * d1;
+    const Proximity<float> pr =
+        predik::proximity(Capsule<float>{p1, V3f(p1 + d1), 0.f}, Capsule<float>{p2, q2, 0.f});
+    const Ref ref = brute_segment(to_d(p1), to_d(V3f(p1 + d1)), to_d(p2), to_d(q2));
+    CHECK(std::abs(static_cast<double>(pr.distance) - static_cast<double>(ref.dist)) <= 1e-6);
+    const double lo = std::max(0.0, static_cast<double>(u)), hi = std::min(1.0, u + 0.5);
+    const double mid = std::min(1.0, std::max(0.0, (lo + hi) / 2));
+    CHECK(static_cast<double>(pr.s) == doctest::Approx(mid).epsilon(1e-5));
+    if (i > 0) max_rate = std::max(max_rate, (pr.point_a - prev).norm() / (du * d1.norm()));
+    prev = pr.point_a;
+  }
+  CHECK(max_rate <= 1.0f + 1e-3f);
 }
 
 TEST_CASE("capsule: the parallel choice is stable under tiny perturbations") {

@@ -30,6 +30,28 @@
 //    so the result is unchanged but the code has no data-dependent branch:
 //    the clamps compile to min/max instructions.
 //
+// Degenerate cases (each is explained where it is handled):
+//  * zero-length segment (|d| <= eps * pair extent): a point, parameter 0;
+//  * parallel / anti-parallel / collinear (sin(theta) <= 8 eps): midpoint of
+//    the overlap of the projections, nearest end points without overlap --
+//    unique, continuous in the pose, symmetric in the two segments. Beyond
+//    the threshold the exact minimiser is returned; for a slightly tilted
+//    overlapping pair it sits at an end of the overlap, i.e. the argmin (not
+//    the distance) jumps across parallel -- a property of the problem;
+//  * touching / intersecting cores (core distance <= 64 eps * extent): the
+//    normal is +-unit(d1 x d2) for skew pairs (sign of n.(c2 - c1), + on a
+//    tie), a fixed perpendicular of the longer segment for parallel or point
+//    cases, +x for two coincident points. Each is a subgradient of the
+//    distance w.r.t. a translation of object 2 with one-sided derivative +1
+//    along it, so n^T (dpb/dq - dpa/dq) stays a valid (one-sided / sub-)
+//    gradient for an optimizer;
+//  * NaN/Inf anywhere: Status::not_finite_input with a fail-safe result
+//    (distance = lowest(), i.e. "deeply colliding"; zero normal, points and
+//    parameters), never NaN;
+//  * finite but extreme magnitudes (|d|^2 overflowing or underflowing): a cold
+//    path rescales, so any finite input gives a finite-or-+Inf distance and a
+//    unit normal, never NaN.
+//
 // Everything is templated on the scalar; math goes through ADL (`using
 // std::sqrt; sqrt(x)`), constants through cst<S>() and tolerances through
 // Eigen::NumTraits<S>::epsilon(), so a fixed-point scalar can plug in (see
