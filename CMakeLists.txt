@@ -1,0 +1,141 @@
+# predik — predictive inverse kinematics for redundant robots.
+#
+# Header-only: the library is the INTERFACE target predik::predik. Everything
+# else in this file (tests, compile checks, examples, benchmarks) is for
+# developing predik and is only built when predik is the top-level project or
+# when the corresponding PREDIK_BUILD_* option is switched on explicitly.
+cmake_minimum_required(VERSION 3.25)
+
+project(predik
+  VERSION 0.1.0
+  DESCRIPTION "Allocation-free predictive inverse kinematics for redundant robots"
+  LANGUAGES CXX)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+# --- options -----------------------------------------------------------------
+# Host-only pieces default to off when cross-compiling: a bare-metal toolchain
+# can compile the headers but cannot run doctest executables.
+if(PROJECT_IS_TOP_LEVEL AND NOT CMAKE_CROSSCOMPILING)
+  set(_predik_host_default ON)
+else()
+  set(_predik_host_default OFF)
+endif()
+option(PREDIK_BUILD_TESTS "Build the doctest unit tests and register them with CTest" ${_predik_host_default})
+option(PREDIK_BUILD_EXAMPLES "Build the host examples (predik_demo, ...)" ${_predik_host_default})
+option(PREDIK_BUILD_BENCHMARKS "Build the benchmark executables in tests/bench" ${_predik_host_default})
+option(PREDIK_BUILD_COMPILE_CHECKS
+  "Compile every public header on its own and instantiate the library in float (host and cross)"
+  ${PROJECT_IS_TOP_LEVEL})
+option(PREDIK_INSTALL "Generate install rules and the predik CMake package" ${PROJECT_IS_TOP_LEVEL})
+
+if(PROJECT_IS_TOP_LEVEL)
+  # Project code is compiled as strict ISO C++17 (-std=c++17, not gnu++17) so
+  # that GNU extensions do not creep into headers meant for other compilers.
+  set(CMAKE_CXX_EXTENSIONS OFF)
+endif()
+
+# --- Eigen -------------------------------------------------------------------
+# Host: the Eigen3 CMake package. Cross builds: the toolchain file sets
+# PREDIK_EIGEN_INCLUDE_DIR (the cross compiler must not see /usr/include, so
+# Eigen's package config, which lives under /usr/share, is not used there).
+include(predikEigen)
+predik_provide_eigen()
+
+# --- the library ---------------------------------------------------------------
+# The four header roots of the product layout. Each one is an include
+# directory of its own, so a header is included by its path relative to its
+# root (e.g. "predik/config.hpp").
+set(PREDIK_HEADER_ROOTS include robots fixed_point ports)
+# Installed layout: include/ keeps its place (<prefix>/include/predik/...); the
+# other roots get a directory of their own under <prefix>/include so that the
+# same #include spelling works from the source tree and from an install
+# without dropping robot headers straight into <prefix>/include.
+set(_predik_install_dir_include "")
+set(_predik_install_dir_robots "predik_robots")
+set(_predik_install_dir_fixed_point "predik_fixed_point")
+set(_predik_install_dir_ports "predik_ports")
+
+add_library(predik INTERFACE)
+add_library(predik::predik ALIAS predik)
+set_target_properties(predik PROPERTIES EXPORT_NAME predik)
+target_compile_features(predik INTERFACE cxx_std_17)
+target_link_libraries(predik INTERFACE Eigen3::Eigen)
+foreach(_root IN LISTS PREDIK_HEADER_ROOTS)
+  set(_dest "${CMAKE_INSTALL_INCLUDEDIR}")
+  if(_predik_install_dir_${_root})
+    string(APPEND _dest "/${_predik_install_dir_${_root}}")
+  endif()
+  set(_predik_install_dest_${_root} "${_dest}")
+  target_include_directories(predik INTERFACE
+    "$<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/${_root}>"
+    "$<INSTALL_INTERFACE:${_dest}>")
+endforeach()
+
+# --- warnings for predik's own code (tests, examples, benchmarks) ------------
+# Not part of predik::predik: consumers keep their own warning policy. Eigen,
+# doctest, KDL and FCL come in as SYSTEM include directories (imported targets
+# or implicit system directories) so their warnings do not trip -Werror.
+add_library(predik_warnings INTERFACE)
+if(MSVC)
+  target_compile_options(predik_warnings INTERFACE /W4 /permissive- /WX)
+else()
+  target_compile_options(predik_warnings INTERFACE
+    -Wall -Wextra -Wpedantic -Wconversion -Wshadow -Werror)
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(arm|ARM)" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # GCC's note about the AAPCS ABI change of GCC 7 for some aggregates is
+    # not actionable for a header-only library and would be an error here.
+    target_compile_options(predik_warnings INTERFACE -Wno-psabi)
+  endif()
+endif()
+
+# --- optional peers (reference implementations used by tests/benchmarks) -----
+if((PREDIK_BUILD_TESTS OR PREDIK_BUILD_BENCHMARKS) AND NOT CMAKE_CROSSCOMPILING)
+  include(predikPeers)
+endif()
+
+# --- subprojects ---------------------------------------------------------------
+if(PREDIK_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PREDIK_BUILD_COMPILE_CHECKS)
+  add_subdirectory(tests/compile)
+endif()
+if(PREDIK_BUILD_BENCHMARKS)
+  add_subdirectory(tests/bench)
+endif()
+if(PREDIK_BUILD_EXAMPLES)
+  add_subdirectory(examples)
+endif()
+
+# --- install + package ---------------------------------------------------------
+if(PREDIK_INSTALL)
+  set(PREDIK_INSTALL_CMAKEDIR "${CMAKE_INSTALL_DATADIR}/cmake/predik"
+    CACHE STRING "Where predikConfig.cmake is installed (relative to the prefix)")
+  foreach(_root IN LISTS PREDIK_HEADER_ROOTS)
+    install(DIRECTORY "${_root}/"
+      DESTINATION "${_predik_install_dest_${_root}}"
+      FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
+  endforeach()
+  install(TARGETS predik EXPORT predikTargets)
+  install(EXPORT predikTargets
+    NAMESPACE predik::
+    DESTINATION "${PREDIK_INSTALL_CMAKEDIR}")
+  configure_package_config_file(cmake/predikConfig.cmake.in
+    "${CMAKE_CURRENT_BINARY_DIR}/predikConfig.cmake"
+    INSTALL_DESTINATION "${PREDIK_INSTALL_CMAKEDIR}")
+  # Header-only: the package is architecture independent. 0.x releases only
+  # promise compatibility within the same minor version.
+  write_basic_package_version_file(
+    "${CMAKE_CURRENT_BINARY_DIR}/predikConfigVersion.cmake"
+    COMPATIBILITY SameMinorVersion
+    ARCH_INDEPENDENT)
+  install(FILES
+    "${CMAKE_CURRENT_BINARY_DIR}/predikConfig.cmake"
+    "${CMAKE_CURRENT_BINARY_DIR}/predikConfigVersion.cmake"
+    cmake/predikEigen.cmake
+    DESTINATION "${PREDIK_INSTALL_CMAKEDIR}")
+endif()
