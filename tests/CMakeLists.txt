@@ -1,0 +1,73 @@
+# tests/ — doctest unit and integration tests, one executable per
+# tests/test_*.cpp, every TEST_CASE registered as its own CTest test.
+#
+# Adding a test: create tests/test_<name>.cpp with TEST_CASEs; re-running the
+# build picks it up (CONFIGURE_DEPENDS glob). CTest names are
+# "<name>.<test case>". Test sources include
+#   <doctest/doctest.h>, "support/alloc_guard.hpp", "predik/....hpp"
+# and are compiled with EIGEN_RUNTIME_NO_MALLOC, PREDIK_HAVE_KDL=0/1,
+# PREDIK_HAVE_FCL=0/1 and the project warnings (-Werror).
+#
+# SKIP CONVENTION — a test case that cannot run in this build declares it
+# with doctest's skip decorator and compiles its body only when possible:
+#
+#   TEST_CASE("chain FK matches KDL" * doctest::skip(!PREDIK_HAVE_KDL)) {
+#   #if PREDIK_HAVE_KDL
+#     ...
+#   #endif
+#   }
+#
+# Registration (cmake/predikDoctest.cmake) lists test cases with and without
+# `--no-skip`; the skipped ones are still registered and show up in CTest as
+# "Skipped" (and in the "tests did not run" summary), so a missing peer never
+# silently shrinks the test count. The condition must be known when the test
+# executable starts (a macro or constexpr function, e.g.
+# predik::test::malloc_counting_active()).
+find_package(doctest CONFIG REQUIRED)
+include(predikTestSupport)
+include(predikDoctest)
+
+file(GLOB PREDIK_TEST_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp")
+list(SORT PREDIK_TEST_SOURCES)
+
+set(PREDIK_TEST_TARGETS "")
+foreach(source IN LISTS PREDIK_TEST_SOURCES)
+  get_filename_component(target "${source}" NAME_WE)   # test_chain
+  string(REGEX REPLACE "^test_" "" short "${target}")  # chain
+  add_executable(${target} "${source}")
+  target_link_libraries(${target} PRIVATE predik_test_support)
+  predik_discover_doctests(${target} PREFIX "${short}." LABELS unit)
+  list(APPEND PREDIK_TEST_TARGETS ${target})
+endforeach()
+
+# `cmake --build --preset host --target predik_tests` builds only the tests.
+add_custom_target(predik_tests)
+if(PREDIK_TEST_TARGETS)
+  add_dependencies(predik_tests ${PREDIK_TEST_TARGETS})
+endif()
+
+# --- consumer projects -----------------------------------------------------------
+# Build and run tests/consumer against this source tree (add_subdirectory)
+# and against an install of this build tree (find_package). Both run the
+# consumer executable and fail if configuring, building or running fails.
+set(_consumer_args
+  -D "PREDIK_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+  -D "PREDIK_BUILD_DIR=${PROJECT_BINARY_DIR}"
+  -D "CONSUMER_SOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/consumer"
+  -D "GENERATOR=${CMAKE_GENERATOR}"
+  -D "CXX_COMPILER=${CMAKE_CXX_COMPILER}"
+  -D "BUILD_TYPE=$<CONFIG>")
+add_test(NAME consumer.add_subdirectory
+  COMMAND "${CMAKE_COMMAND}" ${_consumer_args}
+          -D MODE=subdir
+          -D "WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer/subdir"
+          -P "${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake")
+set_tests_properties(consumer.add_subdirectory PROPERTIES TIMEOUT 600 LABELS consumer)
+if(PREDIK_INSTALL)
+  add_test(NAME consumer.find_package
+    COMMAND "${CMAKE_COMMAND}" ${_consumer_args}
+            -D MODE=package
+            -D "WORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer/package"
+            -P "${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake")
+  set_tests_properties(consumer.find_package PROPERTIES TIMEOUT 600 LABELS consumer)
+endif()
