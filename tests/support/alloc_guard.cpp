@@ -31,11 +31,6 @@ std::atomic<std::size_t> g_malloc_calls{0};
 std::atomic<std::size_t> g_new_calls{0};
 std::atomic<std::size_t> g_bytes{0};
 
-inline void note_malloc(std::size_t bytes) noexcept {
-  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
-  g_bytes.fetch_add(bytes, std::memory_order_relaxed);
-}
-
 inline void note_new(std::size_t bytes) noexcept {
   g_new_calls.fetch_add(1, std::memory_order_relaxed);
   g_bytes.fetch_add(bytes, std::memory_order_relaxed);
@@ -47,6 +42,11 @@ inline void note_new(std::size_t bytes) noexcept {
 #if PREDIK_TEST_COUNT_MALLOC
 
 namespace {
+inline void note_malloc(std::size_t bytes) noexcept {
+  g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
+  g_bytes.fetch_add(bytes, std::memory_order_relaxed);
+}
+
 constexpr bool is_power_of_two(std::size_t x) noexcept { return x != 0 && (x & (x - 1)) == 0; }
 }  // namespace
 
