@@ -137,7 +137,9 @@ RunResult<S> local_ik_run(const ChainModel<S, N>& model, LocalIkData<S, N, Task>
     q = q_next;
     ++r.steps;
   }
+  // Final node: refresh FK so that the observer's data belongs to q_steps.
   qdot.setZero();
+  (void)forward_kinematics(model, data.fk, q);
   observer(steps, t0 + static_cast<S>(steps) * h, q, qdot, data);
   return r;
 }
