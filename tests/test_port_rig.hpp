@@ -1,0 +1,206 @@
+// tests/test_port_rig.hpp — the crops9 reference setup (robots/scenarios.hpp)
+// on nine simulated CiA 402 drives, shared by the port tests: drive scaling
+// and limits, the MPC (acceleration level, N = 20, cache), the runner
+// options, and a CANopen rig (SimCanNetwork + CanopenPort + CycleRunner +
+// ManualClock) that records what the safety checks need every cycle.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+#include "canopen.hpp"
+#include "cia402.hpp"
+#include "port.hpp"
+#include "predik/mpc.hpp"
+#include "scenarios.hpp"
+#include "sim.hpp"
+
+namespace predik {
+namespace test {
+
+template <class S>
+using Crops9 = scenarios::Crops9SelfCollision<S>;
+constexpr int kCrops9Horizon = 20;
+
+template <class S>
+using Crops9Mpc = MpcController<typename Crops9<S>::Task, S, 9, kCrops9Horizon, Level::acceleration,
+                                KinematicsPolicy::cache, typename Crops9<S>::Cost, typename Crops9<S>::Path>;
+
+/// Drive units: 17-bit encoders; revolute joints behind 1:100 gears, the
+/// lift on a 10:1 gear and a 10 mm lead (1000 motor turns per metre).
+inline ports::cia402::AxisScaling crops9_scaling(int joint) {
+  return joint == 0 ? ports::cia402::AxisScaling::prismatic(131072, 1000)
+                    : ports::cia402::AxisScaling::revolute(131072, 100);
+}
+/// Drive velocity limits (m/s for the lift, rad/s otherwise).
+inline double crops9_max_velocity(int joint) { return joint == 0 ? 0.5 : 2.0; }
+
+template <class S>
+std::array<ports::sim::SimDriveParams, 9> crops9_drive_params(const Crops9<S>& sc, double period) {
+  std::array<ports::sim::SimDriveParams, 9> p{};
+  for (int i = 0; i < 9; ++i) {
+    auto& d = p[static_cast<std::size_t>(i)];
+    d.scaling = crops9_scaling(i);
+    d.max_velocity = crops9_max_velocity(i);
+    d.time_constant = 0.005;
+    d.period = period;
+    d.position_min = static_cast<double>(sc.model.lower(i));
+    d.position_max = static_cast<double>(sc.model.upper(i));
+    d.initial_position = static_cast<double>(sc.q0(i));
+  }
+  return p;
+}
+
+template <class S>
+ports::RunnerOptions<S, 9> crops9_runner_options(const Crops9<S>& sc) {
+  ports::RunnerOptions<S, 9> o;
+  o.period = sc.h;
+  for (int i = 0; i < 9; ++i) {
+    o.max_velocity(i) = static_cast<S>(crops9_max_velocity(i));
+    o.max_acceleration(i) = static_cast<S>(i == 0 ? 2.0 : 10.0);
+    o.position_min(i) = sc.model.lower(i);
+    o.position_max(i) = sc.model.upper(i);
+    o.following_window(i) = static_cast<S>(i == 0 ? 0.02 : 0.1);
+  }
+  return o;
+}
+
+template <class S>
+typename Crops9Mpc<S>::OcpType crops9_ocp(const Crops9<S>& sc) {
+  typename Crops9Mpc<S>::OcpType ocp;
+  ocp.model = &sc.model;
+  ocp.path = &sc.path;
+  ocp.cost = sc.cost;
+  ocp.params.h = sc.h;
+  ocp.params.c_v = S(1);
+  ocp.params.c_a = cst<S>(0.01);
+  ocp.params.ik = sc.params;
+  return ocp;
+}
+
+/// What the safety checks look at, accumulated over the non-bring-up cycles.
+struct SafetyRecord {
+  double max_step_ratio = 0;      ///< max over joints of |Δ commanded position| / (v_max · Δt)
+  double max_velocity_ratio = 0;  ///< max |velocity feed-forward| / v_max
+  double max_tracking = 0;        ///< max |drive position − commanded position|
+  int cycles = 0;
+};
+
+/// crops9 on nine simulated drives behind CANopen. Large (the MPC workspace):
+/// keep it in static storage.
+template <class S>
+struct Crops9CanRig {
+  using Sc = Crops9<S>;
+  using Mpc = Crops9Mpc<S>;
+  using Net = ports::sim::SimCanNetwork<9>;
+  using Port = ports::canopen::CanopenPort<S, 9, Net>;
+  using Runner = ports::CycleRunner<Mpc, Port, ports::ManualClock>;
+  using Report = typename Runner::Report;
+  using JointVector = typename Sc::JointVector;
+
+  const Sc& sc;
+  Mpc mpc;
+  Net net;
+  Port port;
+  ports::ManualClock clock{1000000};  // µs
+  Runner runner;
+  ports::canopen::CanopenConfig<9> config;
+  ports::RunnerOptions<S, 9> options;
+  MpcOptions<S> mpc_options;
+  SafetyRecord safety;
+  JointVector previous_command = JointVector::Zero();
+  bool have_previous = false;
+  int cycle_index = 0;
+
+  explicit Crops9CanRig(const Sc& scenario) : sc(scenario) {}
+  Crops9CanRig(const Crops9CanRig&) = delete;
+
+  /// Initialize everything with the default options, after `tweak(options,
+  /// mpc_options)` had its say. Returns the first error.
+  template <class Tweak>
+  Status setup(Tweak&& tweak) {
+    options = crops9_runner_options(sc);
+    mpc_options = MpcOptions<S>{};
+    mpc_options.iterations_per_cycle = 1;
+    tweak(options, mpc_options);
+    Status s = mpc.init(crops9_ocp(sc), mpc_options);
+    if (s != Status::ok) return s;
+    config = ports::canopen::CanopenConfig<9>{};
+    for (int i = 0; i < 9; ++i) {
+      config.node_ids[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(i + 1);
+      config.drives.scaling[static_cast<std::size_t>(i)] = crops9_scaling(i);
+    }
+    s = net.init(config.node_ids, config.pdos, crops9_drive_params(sc, static_cast<double>(sc.h)));
+    if (s != Status::ok) return s;
+    s = port.init(net, config);
+    if (s != Status::ok) return s;
+    s = port.start();
+    if (s != Status::ok) return s;
+    clock = ports::ManualClock{1000000};
+    s = runner.init(mpc, port, clock, options);
+    safety = SafetyRecord{};
+    have_previous = false;
+    cycle_index = 0;
+    return s;
+  }
+  Status setup() {
+    return setup([](ports::RunnerOptions<S, 9>&, MpcOptions<S>&) {});
+  }
+
+  /// One cycle; the clock advances by one period afterwards.
+  Report cycle() {
+    const Report r = runner.cycle();
+    clock.advance(static_cast<std::uint64_t>(std::llround(static_cast<double>(options.period) * 1e6)));
+    record(r);
+    ++cycle_index;
+    return r;
+  }
+
+  /// Cycles until every drive is enabled and the runner runs (at most `max`).
+  int bring_up(int max = 50) {
+    int k = 0;
+    while (runner.state() != ports::RunnerState::running && k < max) {
+      (void)cycle();
+      ++k;
+    }
+    return k;
+  }
+
+  /// Position of the task point (drive positions) vs the path at time t.
+  double task_position_error(double t) const {
+    JointVector q;
+    for (int i = 0; i < 9; ++i) q(i) = static_cast<S>(net.drive(static_cast<std::size_t>(i)).position());
+    ChainData<S, 9> fk;
+    if (forward_kinematics(sc.model, fk, q) != Status::ok) return 1e9;
+    return static_cast<double>((sc.path.sample(static_cast<S>(t)).p - fk.tool.p).norm());
+  }
+
+ private:
+  void record(const Report& r) {
+    const auto& c = runner.last_command();
+    if (r.state == ports::RunnerState::bring_up && !have_previous) return;
+    if (have_previous) {
+      for (int i = 0; i < 9; ++i) {
+        const double limit = static_cast<double>(options.max_velocity(i) * options.period);
+        const double step = std::fabs(static_cast<double>(c.position(i) - previous_command(i)));
+        safety.max_step_ratio = std::max(safety.max_step_ratio, step / limit);
+        safety.max_velocity_ratio = std::max(
+            safety.max_velocity_ratio,
+            std::fabs(static_cast<double>(c.velocity(i))) / static_cast<double>(options.max_velocity(i)));
+        safety.max_tracking = std::max(
+            safety.max_tracking,
+            std::fabs(net.drive(static_cast<std::size_t>(i)).position() - static_cast<double>(c.position(i))));
+      }
+      ++safety.cycles;
+    }
+    if (r.state != ports::RunnerState::bring_up) {
+      previous_command = c.position;
+      have_previous = true;
+    }
+  }
+};
+
+}  // namespace test
+}  // namespace predik
