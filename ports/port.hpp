@@ -22,7 +22,9 @@
 // counter (Cortex-M DWT CYCCNT) that wraps every few seconds is fine as long as
 // one cycle is shorter than the wrap period.
 //
-// CycleRunner::cycle() is one control cycle:
+// CycleRunner::cycle() is one control cycle (after a bring-up that enables
+// every drive and starts the MPC from the measured positions once they are
+// all healthy and inside [position_min, position_max]):
 //   read → supervise (fault, stale, setpoint ignored, position jump, following
 //   error) → mpc.step() with a deadline from the clock → limit the step
 //   (the commanded position never moves by more than max_velocity · period
@@ -377,7 +379,11 @@ class CycleRunner {
       case RunnerState::bring_up:
         ++stats_.bring_up_cycles;
         bring_up_setpoint();
-        if (faulty == 0u && rs == Status::ok) {
+        if (faulty == 0u && rs == Status::ok && !within_limits(feedback_.position)) {
+          // A drive outside the software limits (homing, scaling): do not
+          // start the MPC there; keep tracking the measured position.
+          rep.status = Status::joint_limit_violation;
+        } else if (faulty == 0u && rs == Status::ok) {
           // All drives enabled, following, plausible: the MPC starts from here.
           command_.position = feedback_.position;
           command_.velocity.setZero();
@@ -474,6 +480,12 @@ class CycleRunner {
   }
   static S abs_of(const S& x) { return x < S(0) ? -x : x; }
   static constexpr int max_since = 1000000;  ///< cap of the cycles-since-last-sample counter
+
+  bool within_limits(const JointVector& q) const {
+    for (int i = 0; i < N; ++i)
+      if (q(i) < options_.position_min(i) || options_.position_max(i) < q(i)) return false;
+    return true;
+  }
 
   /// Classify every axis; returns the OR of causes and sets `faulty`.
   std::uint16_t supervise(Status read_status, std::uint32_t& faulty) {

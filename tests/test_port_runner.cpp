@@ -354,6 +354,20 @@ TEST_CASE("runner: without auto reset a faulted drive waits for acknowledge_faul
   CHECK(r.net.drive(6).state() == cia402::State::operation_enabled);
 }
 
+TEST_CASE("runner: a drive outside the software limits keeps the runner in bring-up") {
+  Rig& r = rig();
+  const double q2 = scenario().q0(2);
+  REQUIRE(r.setup([&](RunnerOptions<double, 9>& o, MpcOptions<double>&) { o.position_max(2) = q2 - 0.1; }) ==
+          Status::ok);
+  CycleReport<double, 9> rep;
+  for (int k = 0; k < 30; ++k) rep = r.cycle();
+  CHECK(rep.state == RunnerState::bring_up);
+  CHECK(rep.status == Status::joint_limit_violation);
+  CHECK(r.runner.stats().running_cycles == 0u);
+  for (std::size_t i = 0; i < 9; ++i) CHECK(r.net.drive(i).state() == cia402::State::operation_enabled);
+  CHECK(r.net.drive(2).position() == doctest::Approx(q2).epsilon(1e-5));  // nothing moved
+}
+
 TEST_CASE("runner: a running cycle (read, MPC step, write) allocates nothing") {
   Rig& r = rig();
   REQUIRE(r.setup() == Status::ok);
