@@ -16,3 +16,9 @@ endfunction()
 
 # The main demo: ./build/host/examples/predik_demo (README quick start).
 predik_add_example(predik_demo predik_demo.cpp)
+
+# CANopen master loop over SocketCAN or the in-process simulated drives
+# (ports/; Linux only: socketcan.hpp). ./build/host/examples/predik_canopen_master
+if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/canopen_master/main.cpp")
+  predik_add_example(predik_canopen_master canopen_master/main.cpp)
+endif()
