@@ -259,3 +259,40 @@ TEST_CASE("mpc: float instantiation follows the double controller") {
   CHECK(max_dev < 0.05);
   CHECK(energy_rel < 0.05);
 }
+
+TEST_CASE("horizon: a run-time length inside a larger capacity equals the exact-size horizon") {
+  Crops9JointLimits<double> sc;
+  static HorizonWorkspace<PoseTask<double>, double, 9, 20, Level::acceleration> exact;
+  static HorizonWorkspace<PoseTask<double>, double, 9, 45, Level::acceleration> larger;
+  CHECK(larger.set_length(0) == Status::bad_argument);
+  CHECK(larger.set_length(46) == Status::bad_argument);
+  REQUIRE(larger.set_length(20) == Status::ok);
+  for (int k = 0; k < 20; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    exact.input[uk] = Vec9::Constant(0.01 * (k % 7) - 0.02);
+    larger.input[uk] = exact.input[uk];
+  }
+  for (int k = 20; k < 45; ++k) larger.input[static_cast<std::size_t>(k)] = Vec9::Constant(5.0);  // unused
+  const Vec9 q0 = robots::crops9_qA<double>();
+  REQUIRE(horizon_reset(exact, q0, Vec9::Zero(), 0.4) == Status::ok);
+  REQUIRE(horizon_reset(larger, q0, Vec9::Zero(), 0.4) == Status::ok);
+  const auto re = sc.ocp.rollout(exact, 0.0);
+  const auto rl = sc.ocp.rollout(larger, 0.0);
+  CHECK(re.cost == doctest::Approx(rl.cost).epsilon(1e-14));
+  (void)sc.ocp.gradient(exact);
+  (void)sc.ocp.gradient(larger);
+  for (int k = 0; k < 20; ++k)
+    CHECK((exact.gradient[static_cast<std::size_t>(k)] - larger.gradient[static_cast<std::size_t>(k)]).norm() < 1e-14);
+  // MPC with horizon_steps inside the capacity
+  static MpcController<PoseTask<double>, double, 9, 45, Level::acceleration, KinematicsPolicy::recompute,
+                       JointLimitCost<double, 9>, PosePath<double, 2>>
+      mpc;
+  MpcOptions<double> opt;
+  opt.horizon_steps = 46;
+  CHECK(mpc.init(sc.ocp, opt) == Status::bad_argument);
+  opt.horizon_steps = 20;
+  REQUIRE(mpc.init(sc.ocp, opt) == Status::ok);
+  CHECK(mpc.workspace().length == 20);
+  const auto out = mpc.step(q0, Vec9::Zero(), 0.0);
+  CHECK(!is_error(out.status));
+}

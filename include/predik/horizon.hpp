@@ -89,7 +89,7 @@ struct HorizonWorkspace {
   using Scalar = S;
   using JointVector = Eigen::Matrix<S, N, 1>;
   static constexpr int dof = N;
-  static constexpr int steps = H;
+  static constexpr int steps = H;  ///< capacity (compile time)
   static constexpr Level level = L;
   static constexpr KinematicsPolicy policy = P;
   static constexpr bool acc = L == Level::acceleration;
@@ -102,11 +102,23 @@ struct HorizonWorkspace {
   std::array<JointVector, H> direction{};             ///< CG search direction
   std::array<NodeKinematics<S, N, Task>, cached_nodes> node{};
   ChainData<S, N> terminal_fk{};                      ///< FK at q_H (terminal term)
+  /// Active horizon length, 1 ≤ length ≤ H (ETL-style: capacity in the
+  /// type, size at run time). Set with set_length(); default H.
+  int length = H;
   S t0 = S(0);
   S cost = S(0);                  ///< Φ at the current states
   S rolled_alpha = S(-1);         ///< α of the last rollout (states belong to it)
   bool gradient_valid = false;    ///< gradient belongs to the current input
   Status status = Status::not_initialized;
+
+  /// Use the first n ≤ H nodes only (bad_argument otherwise, length kept).
+  Status set_length(int n) {
+    if (n < 1 || n > H) return Status::bad_argument;
+    length = n;
+    rolled_alpha = S(-1);
+    gradient_valid = false;
+    return Status::ok;
+  }
 };
 
 /// Result of one rollout.
@@ -180,7 +192,8 @@ struct Ocp {
     using WS = HorizonWorkspace<Task, S, N, H, L, P>;
     RolloutResult<S> r;
     const S h = params.h;
-    for (int k = 0; k < H; ++k) {
+    const int n = ws.length;
+    for (int k = 0; k < n; ++k) {
       const auto uk = static_cast<std::size_t>(k);
       JointVector w = ws.input[uk];
       if (alpha != S(0)) {
@@ -204,7 +217,7 @@ struct Ocp {
       if constexpr (WS::acc) ws.u[uk + 1] = ws.u[uk] + h * w;
     }
     if (params.terminal_cost != S(0)) {
-      const JointVector& qH = ws.q[static_cast<std::size_t>(H)];
+      const JointVector& qH = ws.q[static_cast<std::size_t>(n)];
       const Status fs = forward_kinematics(*model, ws.terminal_fk, qH);
       if (fs != Status::ok) {
         r.status = fs;
@@ -213,7 +226,7 @@ struct Ocp {
       }
       r.cost += params.terminal_cost * config_cost(ws.terminal_fk, qH);
     }
-    if constexpr (WS::acc) r.cost += params.terminal_velocity * ws.u[static_cast<std::size_t>(H)].squaredNorm();
+    if constexpr (WS::acc) r.cost += params.terminal_velocity * ws.u[static_cast<std::size_t>(n)].squaredNorm();
     if (!is_finite(r.cost)) r.status = Status::not_finite_input;
     ws.rolled_alpha = r.status == Status::ok ? alpha : S(-1);
     return r;
@@ -237,7 +250,8 @@ struct Ocp {
     const S alpha = params.ik.alpha;
     JointVector lambda = JointVector::Zero();
     JointVector nu = JointVector::Zero();
-    const auto uH = static_cast<std::size_t>(H);
+    const int n = ws.length;
+    const auto uH = static_cast<std::size_t>(n);
     if (params.terminal_cost != S(0)) {
       // λ_H = c_T ∇C(q_H) (ws.terminal_fk was filled by the rollout).
       JointVector g = JointVector::Zero();
@@ -246,7 +260,7 @@ struct Ocp {
     }
     if constexpr (WS::acc) nu = (S(2) * params.terminal_velocity) * ws.u[uH];
 
-    for (int k = H - 1; k >= 0; --k) {
+    for (int k = n - 1; k >= 0; --k) {
       const auto uk = static_cast<std::size_t>(k);
       const JointVector& w = ws.input[uk];
       const JointVector& u = WS::acc ? ws.u[uk] : w;
@@ -312,7 +326,7 @@ struct OcpProblem {
       const RolloutResult<S> r = ocp.rollout(ws, alpha);
       if (r.status != Status::ok) return r.status;
     }
-    for (std::size_t k = 0; k < ws.input.size(); ++k)
+    for (std::size_t k = 0; k < static_cast<std::size_t>(ws.length); ++k)
       ws.input[k] = O::project(ocp.params, typename WS::JointVector(ws.input[k] + alpha * ws.direction[k]));
     ws.rolled_alpha = S(0);
     ws.gradient_valid = false;
@@ -322,7 +336,7 @@ struct OcpProblem {
   /// d ← −g + β d; returns gᵀd.
   S update_direction(const S& beta) {
     S slope = S(0);
-    for (std::size_t k = 0; k < ws.direction.size(); ++k) {
+    for (std::size_t k = 0; k < static_cast<std::size_t>(ws.length); ++k) {
       ws.direction[k] = beta * ws.direction[k] - ws.gradient[k];
       slope += ws.gradient[k].dot(ws.direction[k]);
     }
@@ -330,7 +344,8 @@ struct OcpProblem {
   }
   S direction_max_abs() const {
     S m = S(0);
-    for (const auto& d : ws.direction) m = max_of(m, d.cwiseAbs().maxCoeff());
+    for (std::size_t k = 0; k < static_cast<std::size_t>(ws.length); ++k)
+      m = max_of(m, ws.direction[k].cwiseAbs().maxCoeff());
     return m;
   }
 };

@@ -29,7 +29,8 @@ namespace predik {
 template <class S>
 struct MpcOptions {
   int iterations_per_cycle = 1;  ///< j_max per cycle
-  int steps_per_cycle = 1;       ///< Δt_mpc / h (1 ≤ … ≤ H)
+  int steps_per_cycle = 1;       ///< Δt_mpc / h (1 ≤ … ≤ horizon)
+  int horizon_steps = 0;         ///< active horizon length (0: the capacity H)
   CgOptions<S> cg{};
   /// Task error at the next setpoint above which the target counts as
   /// unreachable (norm of e, mixed m / rad for pose tasks).
@@ -63,8 +64,11 @@ class MpcController {
   Status init(const OcpType& ocp, const MpcOptions<S>& options) {
     const Status v = ocp.validate();
     if (v != Status::ok) return v;
-    if (options.steps_per_cycle < 1 || options.steps_per_cycle > H || options.iterations_per_cycle < 0)
+    const int length = options.horizon_steps == 0 ? H : options.horizon_steps;
+    if (length < 1 || length > H || options.steps_per_cycle < 1 || options.steps_per_cycle > length ||
+        options.iterations_per_cycle < 0)
       return Status::bad_argument;
+    (void)ws_.set_length(length);
     ocp_ = ocp;
     options_ = options;
     for (auto& x : ws_.input) x.setZero();
@@ -135,11 +139,12 @@ class MpcController {
     int shift = 0;
     if (S(0) < elapsed) {
       const S r = floor(elapsed + cst<S>(0.5));
-      shift = r < static_cast<S>(H) ? static_cast<int>(r) : H;
+      shift = r < static_cast<S>(ws_.length) ? static_cast<int>(r) : ws_.length;
     }
     if (shift <= 0) return;
-    for (int k = 0; k < H; ++k) {
-      const int src = k + shift < H ? k + shift : H - 1;
+    const int n = ws_.length;
+    for (int k = 0; k < n; ++k) {
+      const int src = k + shift < n ? k + shift : n - 1;
       ws_.input[static_cast<std::size_t>(k)] = ws_.input[static_cast<std::size_t>(src)];
     }
   }
