@@ -366,13 +366,31 @@ TEST_CASE("global solve beats the local baseline: crops9_self_collision") {
   CHECK(gl.max_orientation_error <= 1e-2);
 }
 
+/// Horizon sweep of the acceleration-level MPC (one iteration per cycle, as
+/// it would run in a 10 ms controller) against the local baseline; the 2 s
+/// horizon must avoid the collision with at most half the local peak
+/// pseudoenergy and a lower cost (paper Fig. 3 and 7). Short horizons are
+/// reported, not asserted (scenarios.md: they may act like a weak local law).
+template <class Sc>
+RunFigures check_mpc_horizons(const Sc& sc, const std::string& name) {
+  const RunFigures lo = run_local(sc, 1.0);
+  report(name + " local", lo);
+  report(name + " MPC acc 0.15 s", run_mpc<15, Level::acceleration>(sc, 0.01, 1));
+  report(name + " MPC acc 0.5 s", run_mpc<50, Level::acceleration>(sc, 0.01, 1));
+  const RunFigures a200 = run_mpc<200, Level::acceleration>(sc, 0.01, 1);
+  report(name + " MPC acc 2 s", a200);
+  CHECK(a200.ok);
+  CHECK(a200.min_distance > 0.0);
+  CHECK(a200.peak_energy <= 0.5 * lo.peak_energy);
+  CHECK(a200.cost < lo.cost);
+  CHECK(a200.max_position_error <= 1e-3);
+  CHECK(a200.max_orientation_error <= 1e-2);
+  return a200;
+}
+
 TEST_CASE("acceleration-level MPC: planar4_obstacle, horizons 0.15 s, 0.5 s, 2 s (paper Fig. 3, 5, 6)") {
   static const Planar4Obstacle<double> sc;
-  const RunFigures lo = run_local(sc, 1.0);
-  report("planar4 local", lo);
-  const RunFigures a15 = run_mpc<15, Level::acceleration>(sc, 0.01, 1);
-  const RunFigures a50 = run_mpc<50, Level::acceleration>(sc, 0.01, 1);
-  const RunFigures a200 = run_mpc<200, Level::acceleration>(sc, 0.01, 1);
+  (void)check_mpc_horizons(sc, "planar4");
   // Fig. 5 vs 6 (the planar example): once the optimizer is given enough
   // iterations per cycle to move the plan, the velocity level's first input
   // jumps from cycle to cycle (nothing ties it to the applied q̇), while the
@@ -381,42 +399,20 @@ TEST_CASE("acceleration-level MPC: planar4_obstacle, horizons 0.15 s, 0.5 s, 2 s
   // 5 iterations per cycle and the 0.5 s horizon.
   const RunFigures a50x5 = run_mpc<50, Level::acceleration>(sc, 0.01, 5);
   const RunFigures v50x5 = run_mpc<50, Level::velocity>(sc, 0.0, 5);
-  report("planar4 MPC acc 0.15 s", a15);
-  report("planar4 MPC acc 0.5 s", a50);
-  report("planar4 MPC acc 2 s", a200);
   report("planar4 MPC acc 0.5 s, 5 it/cycle", a50x5);
   report("planar4 MPC vel 0.5 s, 5 it/cycle", v50x5);
-  CHECK(a200.ok);
-  CHECK(a200.min_distance > 0.0);
-  CHECK(a200.peak_energy <= 0.5 * lo.peak_energy);
-  CHECK(a200.cost < lo.cost);
-  CHECK(a200.max_position_error <= 1e-3);
   CHECK(a50x5.min_distance > 0.0);
   CHECK(5 * a50x5.max_qdd <= v50x5.max_qdd);  // Fig. 5 vs Fig. 6
 }
 
 TEST_CASE("acceleration-level MPC: crops9_self_collision, horizons 0.15 s, 0.5 s, 2 s (paper Fig. 7)") {
   static const Crops9SelfCollision<double> sc;
-  const RunFigures lo = run_local(sc, 1.0);
-  report("crops9 local", lo);
-  const RunFigures a15 = run_mpc<15, Level::acceleration>(sc, 0.01, 1);
-  const RunFigures a50 = run_mpc<50, Level::acceleration>(sc, 0.01, 1);
-  const RunFigures a200 = run_mpc<200, Level::acceleration>(sc, 0.01, 1);
+  (void)check_mpc_horizons(sc, "crops9");
   // Velocity vs acceleration level at 5 iterations per cycle, reported (the
   // paper's Fig. 5/6 comparison is for the planar example, asserted there;
   // on crops9 at the 2 s horizon both levels stay smooth).
   const RunFigures a200x5 = run_mpc<200, Level::acceleration>(sc, 0.01, 5);
-  const RunFigures v200x5 = run_mpc<200, Level::velocity>(sc, 0.0, 5);
-  report("crops9 MPC acc 0.15 s", a15);
-  report("crops9 MPC acc 0.5 s", a50);
-  report("crops9 MPC acc 2 s", a200);
   report("crops9 MPC acc 2 s, 5 it/cycle", a200x5);
-  report("crops9 MPC vel 2 s, 5 it/cycle", v200x5);
-  CHECK(a200.ok);
-  CHECK(a200.min_distance > 0.0);
-  CHECK(a200.peak_energy <= 0.5 * lo.peak_energy);
-  CHECK(a200.cost < lo.cost);
-  CHECK(a200.max_position_error <= 1e-3);
-  CHECK(a200.max_orientation_error <= 1e-2);
+  report("crops9 MPC vel 2 s, 5 it/cycle", run_mpc<200, Level::velocity>(sc, 0.0, 5));
   CHECK(a200x5.min_distance > 0.0);
 }
