@@ -14,11 +14,75 @@ function(predik_add_example name source)
   target_link_libraries(${name} PRIVATE predik::predik predik_warnings)
 endfunction()
 
-# The main demo: ./build/host/examples/predik_demo (README quick start).
-predik_add_example(predik_demo predik_demo.cpp)
+# The scenario programs and the main demo share examples/common/ (method
+# dispatch, closed-loop simulation, CSV and summary output, CLI parsing).
+# They are built with EIGEN_RUNTIME_NO_MALLOC: the runner forbids Eigen's
+# heap around every library call (examples/common/runner.hpp), so an
+# allocation inside the solver asserts (assertions stay on in the host preset).
+function(predik_add_scenario_program name source)
+  predik_add_example(${name} ${source})
+  if(TARGET ${name})
+    target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+    target_compile_definitions(${name} PRIVATE EIGEN_RUNTIME_NO_MALLOC)
+  endif()
+endfunction()
+
+# The main demo: ./build/host/examples/predik_demo (README quick start). It
+# calls tools/plot_figures.py from the source tree for the pictures.
+predik_add_scenario_program(predik_demo predik_demo.cpp)
+if(TARGET predik_demo)
+  target_compile_definitions(predik_demo PRIVATE "PREDIK_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\"")
+endif()
+
+# The scenario programs with a command line (--help): any method on
+# planar4_obstacle / crops9_self_collision, a CSV per run and a summary line.
+predik_add_scenario_program(planar_obstacle planar_obstacle.cpp)
+predik_add_scenario_program(crops9_self_collision crops9_self_collision.cpp)
 
 # CANopen master loop over SocketCAN or the in-process simulated drives
 # (ports/; Linux only: socketcan.hpp). ./build/host/examples/predik_canopen_master
 if(CMAKE_SYSTEM_NAME STREQUAL "Linux" AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/canopen_master/main.cpp")
   predik_add_example(predik_canopen_master canopen_master/main.cpp)
+endif()
+
+# --- tests: the programs run by CTest -------------------------------------------
+# Short variants of both scenarios (a faster motion, a shorter horizon) with
+# every method, malformed command lines, --help, and the demo itself; the
+# checker is plain Python 3 (no third-party modules; matplotlib is never
+# needed). Names: examples.<program>.<check>, label `examples`.
+if(PREDIK_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING AND TARGET planar_obstacle
+   AND TARGET crops9_self_collision AND TARGET predik_demo)
+  find_package(Python3 COMPONENTS Interpreter)
+  if(Python3_Interpreter_FOUND)
+    set(_check "${PROJECT_SOURCE_DIR}/tests/examples/check_summary.py")
+    set(_work "${CMAKE_CURRENT_BINARY_DIR}/test_out")
+    file(MAKE_DIRECTORY "${_work}")
+    add_test(NAME examples.planar_obstacle.methods
+      COMMAND "${Python3_EXECUTABLE}" "${_check}" methods $<TARGET_FILE:planar_obstacle> "${_work}/planar_obstacle"
+              -- --duration 2.5 --horizon 0.5)
+    add_test(NAME examples.crops9_self_collision.methods
+      COMMAND "${Python3_EXECUTABLE}" "${_check}" methods $<TARGET_FILE:crops9_self_collision>
+              "${_work}/crops9_self_collision" -- --duration 2 --hold 0.3 --horizon 1)
+    # --line (q0 then from Newton iterations), --obstacle and --step.
+    add_test(NAME examples.planar_obstacle.geometry
+      COMMAND "${Python3_EXECUTABLE}" "${_check}" methods $<TARGET_FILE:planar_obstacle> "${_work}/planar_geometry"
+              -- --line 2.0,1.5,2.0,-1.2 --obstacle 1.3,0.45,0.2 --duration 3 --horizon 0.5 --step 0.005)
+    add_test(NAME examples.planar_obstacle.bad_options
+      COMMAND "${Python3_EXECUTABLE}" "${_check}" bad-options $<TARGET_FILE:planar_obstacle> planar)
+    add_test(NAME examples.crops9_self_collision.bad_options
+      COMMAND "${Python3_EXECUTABLE}" "${_check}" bad-options $<TARGET_FILE:crops9_self_collision> crops9)
+    add_test(NAME examples.planar_obstacle.help
+      COMMAND "${Python3_EXECUTABLE}" "${_check}" help $<TARGET_FILE:planar_obstacle>)
+    add_test(NAME examples.crops9_self_collision.help
+      COMMAND "${Python3_EXECUTABLE}" "${_check}" help $<TARGET_FILE:crops9_self_collision>)
+    add_test(NAME examples.predik_demo.run
+      COMMAND "${Python3_EXECUTABLE}" "${_check}" demo $<TARGET_FILE:predik_demo> "${_work}/predik_demo")
+    set_tests_properties(
+      examples.planar_obstacle.methods examples.crops9_self_collision.methods examples.planar_obstacle.geometry
+      examples.planar_obstacle.bad_options examples.crops9_self_collision.bad_options
+      examples.planar_obstacle.help examples.crops9_self_collision.help examples.predik_demo.run
+      PROPERTIES LABELS examples TIMEOUT 300 WORKING_DIRECTORY "${_work}")
+  else()
+    message(STATUS "predik: python3 not found -> the example programs are not run by CTest")
+  endif()
 endif()

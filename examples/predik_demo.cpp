@@ -1,187 +1,255 @@
-// predik_demo — the two reference scenarios (shared scenarios.md) with the
-// instantaneous baseline of the paper, Eq. (2)–(4) with task feedback:
+// predik_demo — predictive inverse kinematics as it runs in a controller
+// (README quick start, command 1).
 //
-//   q̇ = J#(ẋ_d + K e) + α N (−∂L/∂q)ᵀ,   explicit Euler, h = 0.01 s, K = 10 1/s, W = I
+// Main run: crops9 on the crops9_self_collision scenario (shared
+// scenarios.md), acceleration-level MPC (paper Algorithm 2) at a 10 ms
+// control cycle with a 2 s horizon and one CG iteration per cycle, closed
+// loop over a simulated robot (the joint setpoints are applied, the next
+// cycle starts from them), side by side with the local baseline (paper
+// Eq. 2) and the minimum-norm solution. It prints a short table and where
+// the files went.
 //
-//   min-norm   α = 0 (L unused): the minimum-norm solution
-//   local-jl   α = 1, L = l_l, the joint-limit cost of paper Eq. (37)
-//              (thresholds at centre ± 0.9 half-range, weight 1)
-//
-// Scenarios: planar4_obstacle's line P0 = (2.2, 1.6) → P1 = (2.2, −1.4) in
-// 4 s (400 steps) from q0, and crops9_self_collision's pose path A → B (3 s
-// quintic + 0.5 s hold, 350 steps) from q_A. The collision cost (Eq. 38) is
-// not part of this version, so the obstacle and the lift column are not
-// avoided here; the table says so.
-//
-// Printed per run: peak and mean pseudoenergy E = q̇ᵀq̇ (crops9: revolute
-// joints 1–8 only, as in the paper's Fig. 7), maximum tracking error
-// (position; orientation as the angle of R_dᵀR), steps that ended outside
-// the joint limits, the largest joint-limit cost l_l met on the run (0 = no
-// joint entered its band, so the cost cannot act), and the median wall time
-// of one local_ik_step.
-//
-// Exit code: 0 when every step returned ok, singular or
-// joint_limit_violation (the latter is a reported result of the baseline,
-// not a failure of the program); 1 on any other error status.
-#include <algorithm>
-#include <chrono>
+// It then runs everything the paper's figures need, on both scenarios
+// (examples/common/runner.hpp; the same code as the scenario programs
+// planar_obstacle and crops9_self_collision):
+//   all five methods (min-norm, local, global, mpc-velocity,
+//   mpc-acceleration), MPC at horizons 0.15 s, 0.5 s and 2 s;
+//   Fig. 4: the whole-trajectory acceleration-level problem on planar4
+//   (c_a = 0.01) solved by CG (Fletcher-Reeves, Polak-Ribiere+) and by
+//   steepest descent, cost per iteration;
+//   Fig. 5/6: velocity- vs acceleration-level MPC on planar4 at 0.5 s with 5
+//   iterations per cycle (where the velocity level shows the paper's jumps;
+//   at 1 iteration per cycle both are smooth), with the plan of every 10th
+//   cycle.
+// All CSVs, the summary lines (summaries.txt) and the pictures go to
+// predik_out/ in the current directory (--out DIR to change). The pictures
+// come from tools/plot_figures.py, called with python3 when matplotlib is
+// installed.
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <system_error>
 #include <vector>
 
-#include <Eigen/Core>
+#include "common/cli.hpp"
+#include "common/program.hpp"
+#include "common/runner.hpp"
+#include "common/scenes.hpp"
 
-#include "crops9.hpp"
-#include "planar4.hpp"
-#include "predik/chain.hpp"
-#include "predik/config.hpp"
-#include "predik/costs.hpp"
-#include "predik/local_ik.hpp"
-#include "predik/task.hpp"
+#ifndef PREDIK_SOURCE_DIR
+#define PREDIK_SOURCE_DIR "."
+#endif
 
 namespace {
 
-/// Figures of one run.
-struct Row {
-  const char* scenario;
-  const char* law;
-  double peak_energy = 0.0;
-  double mean_energy = 0.0;
-  double max_position_error = 0.0;     // [m]
-  double max_orientation_error = 0.0;  // [rad], pose tasks only
-  int limit_violations = 0;            // steps whose q_next left [lower, upper]
-  int singular_steps = 0;
-  double max_limit_cost = 0.0;         // max of the joint-limit cost l_l(q) over the run (both laws)
-  double median_step_us = 0.0;
-  predik::Status status = predik::Status::ok;  // first error, else ok
+using namespace predik_examples;
+
+/// Collects the runs of the demo: files, summary lines, failures.
+struct Demo {
+  std::string out;
+  std::vector<std::string> summaries;
+  int failures = 0;
+
+  template <class Sc>
+  RunResult run(const Sc& sc, const char* scenario, const std::string& scene, const RunConfig& cfg,
+                const std::string& stem) {
+    RunResult r = run_method(sc, scenario, cfg);
+    if (write_run(r, out + "/" + stem, scene).empty()) {
+      std::fprintf(stderr, "predik_demo: cannot write %s/%s.csv\n", out.c_str(), stem.c_str());
+      ++failures;
+    }
+    if (r.failed_cycles > 0 || predik::is_error(r.status)) {
+      std::fprintf(stderr, "predik_demo: run %s failed (%s)\n", stem.c_str(), predik::to_string(r.status));
+      ++failures;
+    }
+    summaries.push_back(summary_line(r) + " file=" + stem + ".csv");
+    return r;
+  }
 };
 
-/// Integrates the local law over `steps` steps from q0 and measures every
-/// node. `revolute_from` is the first joint counted in E (crops9: 1);
-/// `limits` is evaluated on every node of both laws (how far into the
-/// joint-limit bands the run goes, whether or not the law uses the cost).
-template <class Task, int N, int K, class Cost>
-Row run(const char* scenario, const char* law, const predik::ChainModel<double, N>& model,
-        const predik::PosePath<double, K>& path, Eigen::Matrix<double, N, 1> q, int steps, double h,
-        const predik::IkParams<double, N>& params, const Cost& cost,
-        const predik::JointLimitCost<double, N>& limits, int revolute_from) {
-  Row row{scenario, law};
-  predik::LocalIkData<double, N, Task> data;
-  Eigen::Matrix<double, N, 1> q_next, qdot;
-  std::vector<double> step_us;
-  step_us.reserve(static_cast<std::size_t>(steps));
-  double energy_sum = 0.0;
-
-  const auto measure_tracking = [&](const Eigen::Matrix<double, N, 1>& qk, double t) {
-    predik::ChainData<double, N> fk;
-    predik::forward_kinematics(model, fk, qk);
-    const predik::PathSample<double> ref = path.sample(t);
-    constexpr int P = Task::dim < 3 ? Task::dim : 3;
-    const double ep = (ref.p - fk.tool.p).template head<P>().norm();
-    row.max_position_error = std::max(row.max_position_error, ep);
-    if constexpr (Task::dim == 6) {
-      const Eigen::Matrix3d dR = ref.R.transpose() * fk.tool.R;
-      row.max_orientation_error = std::max(row.max_orientation_error, predik::so3_log(dR).norm());
-    }
-  };
-
-  for (int k = 0; k < steps; ++k) {
-    const double t = k * h;
-    const predik::PathSample<double> ref = path.sample(t);
-    const auto t0 = std::chrono::steady_clock::now();
-    const predik::Status st = predik::local_ik_step<Task>(model, data, ref, q, h, params, cost, q_next, qdot);
-    const auto t1 = std::chrono::steady_clock::now();
-    step_us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
-    if (predik::is_error(st) && st != predik::Status::joint_limit_violation) {
-      row.status = st;
-      return row;
-    }
-    if (st == predik::Status::joint_limit_violation) ++row.limit_violations;
-    if (st == predik::Status::singular) ++row.singular_steps;
-    Eigen::Matrix<double, N, 1> unused_gradient = Eigen::Matrix<double, N, 1>::Zero();
-    row.max_limit_cost = std::max(row.max_limit_cost, limits.add(q, unused_gradient));
-    measure_tracking(q, t);
-    const double e = qdot.tail(N - revolute_from).squaredNorm();
-    row.peak_energy = std::max(row.peak_energy, e);
-    energy_sum += e;
-    q = q_next;
-  }
-  measure_tracking(q, steps * h);
-  row.mean_energy = energy_sum / steps;
-  std::nth_element(step_us.begin(), step_us.begin() + steps / 2, step_us.end());
-  row.median_step_us = step_us[static_cast<std::size_t>(steps / 2)];
-  return row;
+RunConfig mpc_config(Method m, int horizon_steps, int iterations = 1) {
+  RunConfig c;
+  c.method = m;
+  c.horizon_steps = horizon_steps;
+  c.steps_per_cycle = 1;
+  c.iterations = iterations;
+  c.c_a = m == Method::mpc_acceleration ? 0.01 : 0.0;
+  return c;
 }
 
-void print_row(const Row& r) {
-  char ori[32];
-  if (r.max_orientation_error > 0.0)
-    std::snprintf(ori, sizeof ori, "%10.2e", r.max_orientation_error);
-  else
-    std::snprintf(ori, sizeof ori, "%10s", "-");
-  std::printf("%-22s %-9s %9.4f %9.4f %10.2e %s %7d %5d %9.3g %8.2f  %s\n", r.scenario, r.law, r.peak_energy,
-              r.mean_energy, r.max_position_error, ori, r.limit_violations, r.singular_steps, r.max_limit_cost,
-              r.median_step_us, predik::to_string(r.status));
+RunConfig global_config(predik::Level level, predik::CgMethod cg, int iterations, double tolerance) {
+  RunConfig c;
+  c.method = Method::global;
+  c.global_level = level;
+  c.cg = cg;
+  c.iterations = iterations;
+  c.tolerance = tolerance;
+  c.c_a = level == predik::Level::acceleration ? 0.01 : 0.0;
+  return c;
+}
+
+RunConfig simple_config(Method m) {
+  RunConfig c;
+  c.method = m;
+  return c;
+}
+
+/// The runs every scenario gets: 5 methods, MPC at 0.15 s, 0.5 s, 2 s.
+template <class Sc>
+void standard_runs(Demo& d, const Sc& sc, const char* name, const std::string& scene, RunResult* local,
+                   RunResult* min_norm, RunResult* mpc2) {
+  RunResult r = d.run(sc, name, scene, simple_config(Method::min_norm), std::string(name) + "_min-norm");
+  if (min_norm != nullptr) *min_norm = r;
+  r = d.run(sc, name, scene, simple_config(Method::local), std::string(name) + "_local");
+  if (local != nullptr) *local = r;
+  (void)d.run(sc, name, scene, global_config(predik::Level::velocity, predik::CgMethod::fletcher_reeves, 300, 1e-9),
+              std::string(name) + "_global");
+  for (Method m : {Method::mpc_velocity, Method::mpc_acceleration})
+    for (int hs : {15, 50, 200}) {
+      r = d.run(sc, name, scene, mpc_config(m, hs), default_stem(name, m, sc.h * hs));
+      if (mpc2 != nullptr && m == Method::mpc_acceleration && hs == 200) *mpc2 = r;
+    }
+}
+
+void print_row(const char* label, const RunResult& r) {
+  std::printf("%-26s %7.3f %7.3f %9.1f%s %9.2f %9.2f", label, r.peak_eps, r.mean_eps, 1e3 * r.min_dist,
+              r.min_dist < 0.0 ? "!" : " ", 1e3 * r.max_track_err, 1e3 * r.max_ori_err);
+  std::printf(" %10.1f %10.1f\n", r.solve_us_median, r.solve_us_max);
+}
+
+/// "python3" when it imports matplotlib, else Debian's /usr/bin/python3
+/// (a python3 of another installation may come first on PATH); "" if none.
+std::string find_python_with_matplotlib() {
+  for (const char* py : {"python3", "/usr/bin/python3"}) {
+    const std::string cmd = std::string(py) + " -c \"import matplotlib\" >/dev/null 2>&1";
+    if (std::system(cmd.c_str()) == 0) return py;
+  }
+  return "";
+}
+
+/// Single-quote a path for /bin/sh.
+std::string shell_quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) {
+    if (c == '\'') q += "'\\''";
+    else q += c;
+  }
+  return q + "'";
 }
 
 }  // namespace
 
-int main() {
-  const double h = 0.01;
-  std::vector<Row> rows;
+int main(int argc, char** argv) {
+  Demo demo;
+  demo.out = "predik_out";
+  bool pictures = true;
+  bool help = false;
+  Cli cli(argc, argv);
+  while (cli.next()) {
+    if (cli.is("--out")) cli.value(demo.out);
+    else if (cli.is("--no-pictures")) pictures = !cli.flag();
+    else if (cli.is("--help")) help = cli.flag();
+    else cli.unknown();
+  }
+  if (cli.failed()) return exit_usage;
+  if (help) {
+    std::printf(
+        "usage: predik_demo [--out DIR] [--no-pictures]\n"
+        "\n"
+        "crops9_self_collision: acceleration-level MPC (10 ms cycle, 2 s horizon, closed loop)\n"
+        "next to the local baseline; then every run the paper's Fig. 2-7 need, on both\n"
+        "scenarios. Writes CSVs, summaries.txt and (with python3-matplotlib) PNGs to DIR\n"
+        "(default predik_out/ in the current directory).\n"
+        "  --out DIR       output directory (created if needed)\n"
+        "  --no-pictures   do not call tools/plot_figures.py\n");
+    return exit_ok;
+  }
+  if (!make_directory(demo.out, "predik_demo")) return exit_run_failed;
 
-  // --- planar4_obstacle: the line, without the obstacle ----------------------------
-  {
-    const auto model = predik::robots::planar4_model<double>();
-    const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
-    auto path = predik::make_line_path(Eigen::Vector3d(2.2, 1.6, 0.0), I, Eigen::Vector3d(2.2, -1.4, 0.0), I, 4.0);
-    if (path.finalize() != predik::Status::ok) return 1;
-    using Task = predik::PositionTask<double, 2>;
-    predik::IkParams<double, 4> min_norm;
-    min_norm.alpha = 0.0;
-    predik::IkParams<double, 4> local;
-    local.alpha = 1.0;
-    const auto jl = predik::JointLimitCost<double, 4>::from_limits(model, 0.9);
-    const auto q0 = predik::robots::planar4_q0<double>();
-    rows.push_back(run<Task>("planar4_obstacle", "min-norm", model, path, q0, 400, h, min_norm,
-                             predik::NoCost{}, jl, 0));
-    rows.push_back(run<Task>("planar4_obstacle", "local-jl", model, path, q0, 400, h, local, jl, jl, 0));
+  // --- the main run: crops9, MPC 2 s vs local --------------------------------------
+  static Crops9 crops9;
+  static Planar4 planar4;
+  if (crops9.status != predik::Status::ok || planar4.status != predik::Status::ok) {
+    std::fprintf(stderr, "predik_demo: scenario setup failed\n");
+    return exit_run_failed;
+  }
+  const std::string c9_scene = crops9_scene(crops9);
+  RunResult c9_local, c9_min_norm, c9_mpc;
+  standard_runs(demo, crops9, crops9_name, c9_scene, &c9_local, &c9_min_norm, &c9_mpc);
+
+  std::printf("predik_demo: predictive IK on crops9_self_collision (9 DOF, 6-D pose task, 30 collision pairs)\n");
+  std::printf("  acceleration-level MPC (paper Alg. 2): 10 ms cycle, 2 s horizon (200 steps), 1 CG iteration per\n");
+  std::printf("  cycle, closed loop (setpoints applied, next cycle starts from them), %d cycles = %.1f s\n\n",
+              crops9.steps, crops9.steps * crops9.h);
+  std::printf("%-26s %7s %7s %10s %9s %9s %10s %10s\n", "", "peak E", "mean E", "min d", "pos err", "ori err",
+              "solve/cyc", "worst");
+  std::printf("%-26s %7s %7s %10s %9s %9s %10s %10s\n", "", "[1/s2]", "[1/s2]", "[mm]", "[mm]", "[mrad]",
+              "med [us]", "[us]");
+  print_row("min-norm (no avoidance)", c9_min_norm);
+  print_row("local baseline (Eq. 2)", c9_local);
+  print_row("MPC acc., 2 s horizon", c9_mpc);
+  std::printf("\n  E = qd'qd over the revolute joints 1-8; min d = smallest distance of the self-collision\n");
+  std::printf("  pairs (! = collision); errors = max tracking error; solve = wall time of one step()/cycle.\n");
+  std::printf("  MPC peak E is %.0f%% of the local baseline's, without collision. Controller RAM: sizeof = %.2f MiB\n",
+              c9_local.peak_eps > 0.0 ? 100.0 * c9_mpc.peak_eps / c9_local.peak_eps : 0.0,
+              static_cast<double>(c9_mpc.workspace_bytes) / (1024.0 * 1024.0));
+  std::printf("  (capacity %d steps, kinematics cached per node; static storage, no heap).\n\n", mpc_capacity);
+  std::fflush(stdout);
+
+  // --- planar4: Fig. 2, 3 and the standard runs ------------------------------------------
+  const std::string p4_scene = planar4_scene(planar4);
+  standard_runs(demo, planar4, planar4_name, p4_scene, nullptr, nullptr, nullptr);
+
+  // Fig. 4: CG vs steepest descent on the whole-trajectory acceleration-level problem.
+  for (predik::CgMethod m :
+       {predik::CgMethod::fletcher_reeves, predik::CgMethod::polak_ribiere, predik::CgMethod::steepest_descent})
+    (void)demo.run(planar4, planar4_name, p4_scene, global_config(predik::Level::acceleration, m, 400, 1e-12),
+                   std::string(planar4_name) + "_global-acceleration_" + cg_name(m));
+
+  // Fig. 5/6: velocity vs acceleration level, 0.5 s horizon, 5 iterations per cycle.
+  for (Method m : {Method::mpc_velocity, Method::mpc_acceleration}) {
+    RunConfig c = mpc_config(m, 50, 5);
+    c.plans_every = 10;
+    (void)demo.run(planar4, planar4_name, p4_scene, c, default_stem(planar4_name, m, 0.5) + "_5it");
   }
 
-  // --- crops9_self_collision: pose path A → B, 3 s + 0.5 s hold --------------------
-  std::size_t crops9_workspace = 0;
-  {
-    const auto model = predik::robots::crops9_model<double>();
-    const auto qA = predik::robots::crops9_qA<double>();
-    predik::ChainData<double, 9> fkA, fkB;
-    if (predik::forward_kinematics(model, fkA, qA) != predik::Status::ok ||
-        predik::forward_kinematics(model, fkB, predik::robots::crops9_qB<double>()) != predik::Status::ok)
-      return 1;
-    auto path = predik::make_line_path(fkA.tool.p, fkA.tool.R, fkB.tool.p, fkB.tool.R, 3.0);
-    if (path.finalize() != predik::Status::ok) return 1;
-    using Task = predik::PoseTask<double>;
-    crops9_workspace = sizeof(predik::LocalIkData<double, 9, Task>);
-    predik::IkParams<double, 9> min_norm;
-    min_norm.alpha = 0.0;
-    predik::IkParams<double, 9> local;
-    local.alpha = 1.0;
-    const auto jl = predik::JointLimitCost<double, 9>::from_limits(model, 0.9);
-    rows.push_back(run<Task>("crops9_self_collision", "min-norm", model, path, qA, 350, h, min_norm,
-                             predik::NoCost{}, jl, 1));
-    rows.push_back(run<Task>("crops9_self_collision", "local-jl", model, path, qA, 350, h, local, jl, jl, 1));
+  // --- files --------------------------------------------------------------------------
+  const std::string summaries = demo.out + "/summaries.txt";
+  if (std::FILE* f = std::fopen(summaries.c_str(), "w")) {
+    for (const std::string& s : demo.summaries) std::fprintf(f, "%s\n", s.c_str());
+    std::fclose(f);
+  } else {
+    std::fprintf(stderr, "predik_demo: cannot write %s\n", summaries.c_str());
+    ++demo.failures;
   }
+  std::error_code ec;
+  const std::string where = std::filesystem::absolute(demo.out, ec).lexically_normal().string();
+  std::printf("results: %s/ (= %s; --out DIR to change): one CSV per run, %zu runs of both scenarios,\n"
+              "         their summary lines in %s\n",
+              demo.out.c_str(), ec ? demo.out.c_str() : where.c_str(), demo.summaries.size(), summaries.c_str());
 
-  std::printf("predik_demo: local inverse kinematics (paper Eq. 2-4), h = %.2f s, K = 10 1/s, W = I\n", h);
-  std::printf("note: no collision model yet - the obstacle (planar4) and the lift column (crops9) are not avoided\n");
-  std::printf("%-22s %-9s %9s %9s %10s %10s %7s %5s %9s %8s  %s\n", "scenario", "law", "peak_E", "mean_E",
-              "max_pos_m", "max_ori_r", "limviol", "sing", "max_l_l", "step_us", "status");
-  bool ok = true;
-  for (const Row& r : rows) {
-    print_row(r);
-    ok = ok && !(predik::is_error(r.status) && r.status != predik::Status::joint_limit_violation);
+  // --- pictures -------------------------------------------------------------------------
+  const std::string script = std::string(PREDIK_SOURCE_DIR) + "/tools/plot_figures.py";
+  if (!pictures) {
+    std::printf("pictures: skipped (--no-pictures); later: python3 %s %s\n", script.c_str(), demo.out.c_str());
+  } else if (std::FILE* s = std::fopen(script.c_str(), "r")) {
+    std::fclose(s);
+    const std::string py = find_python_with_matplotlib();
+    if (py.empty()) {
+      std::printf("pictures: none (install python3-matplotlib to get them: apt-get install python3-matplotlib,\n"
+                  "          then python3 %s %s)\n",
+                  script.c_str(), demo.out.c_str());
+    } else {
+      std::fflush(stdout);
+      const std::string cmd = py + " " + shell_quote(script) + " " + shell_quote(demo.out);
+      if (std::system(cmd.c_str()) != 0) {
+        std::fprintf(stderr, "predik_demo: %s failed\n", cmd.c_str());
+        ++demo.failures;
+      }
+    }
+  } else {
+    std::printf("pictures: none (%s not found)\n", script.c_str());
   }
-  std::printf("E = qdot^T qdot (crops9: revolute joints 1-8); max_l_l = largest joint-limit cost (Eq. 37) on "
-              "the run (0: no joint entered its 0.9 band, so local-jl equals min-norm); step_us = median wall time of "
-              "one local_ik_step\n");
-  std::printf("workspace LocalIkData<double, 9, PoseTask> = %zu bytes\n", crops9_workspace);
-  return ok ? 0 : 1;
+  return demo.failures == 0 ? exit_ok : exit_run_failed;
 }

@@ -1,0 +1,516 @@
+// examples/common/runner.hpp — runs one method of the paper on a reference
+// scenario (robots/scenarios.hpp) as it would run in a controller, records
+// every time step and judges the run by the same figures for every method.
+//
+//   min-norm          q̇ = J#(ẋ_d + K e)                      (u = 0)
+//   local             paper Eq. (2): + α N (−∂C/∂q)ᵀ           (instantaneous)
+//   global            whole-trajectory optimum of the OCP (one CG solve)
+//   mpc-velocity      moving horizon, paper Algorithm 2, velocity level (Eq. 6)
+//   mpc-acceleration  moving horizon, acceleration level (Eq. 24–33)
+//
+// MPC runs are closed loop over a simulated robot: every control cycle the
+// joint setpoints of the previous cycle are applied (the robot is assumed to
+// follow them exactly) and the next cycle starts from them. When a cycle is
+// longer than the step h, the intermediate states of the cycle are the
+// planned ones (workspace().q[0..steps_per_cycle]).
+//
+// Recorded per step k (t_k = k h; q̇_k is the velocity applied on
+// [t_k, t_k+1], i.e. (q_{k+1} − q_k)/h of the explicit-Euler states):
+//   t, q_0..q_{n-1}, qd_0..qd_{n-1}, x_err (|p_d − p| [m]), e_ps
+//   (Sc::pseudoenergy(q̇): planar4 all joints, crops9 revolute joints 1–8),
+//   d_min (smallest signed distance of the scenario's collision pairs [m]),
+//   ori_err (angle of R_dᵀR [rad], 0 for position tasks), c_q (C(q_k)).
+// Figures of a run: Φ = h Σ_k (q̇_kᵀq̇_k + C(q_k)) with the scenario's C,
+// peak/mean e_ps, min d_min, max x_err, max |q̈| (finite differences of q̇,
+// ∞-norm), CG iterations, solver wall time per cycle (MPC), per step
+// (local, min-norm) or of the whole solve (global).
+//
+// Host code: results go into std::vector / std::string. The library calls
+// themselves (local_ik_step, MpcController::step, global_solve) run on
+// fixed-size, statically allocated workspaces; when the program is compiled
+// with EIGEN_RUNTIME_NO_MALLOC (examples/CMakeLists.txt does) each of them
+// runs with Eigen's heap forbidden, so an allocation would assert.
+#pragma once
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "predik/cg.hpp"
+#include "predik/chain.hpp"
+#include "predik/config.hpp"
+#include "predik/costs.hpp"
+#include "predik/horizon.hpp"
+#include "predik/local_ik.hpp"
+#include "predik/mpc.hpp"
+#include "predik/self_collision.hpp"
+#include "predik/task.hpp"
+
+namespace predik_examples {
+
+// --- methods -------------------------------------------------------------------
+
+enum class Method { min_norm, local, global, mpc_velocity, mpc_acceleration };
+
+inline const char* method_name(Method m) {
+  switch (m) {
+    case Method::min_norm: return "min-norm";
+    case Method::local: return "local";
+    case Method::global: return "global";
+    case Method::mpc_velocity: return "mpc-velocity";
+    case Method::mpc_acceleration: return "mpc-acceleration";
+  }
+  return "?";
+}
+
+inline bool parse_method(const std::string& s, Method& m) {
+  for (Method c : {Method::min_norm, Method::local, Method::global, Method::mpc_velocity,
+                   Method::mpc_acceleration})
+    if (s == method_name(c)) {
+      m = c;
+      return true;
+    }
+  return false;
+}
+
+inline bool is_mpc(Method m) { return m == Method::mpc_velocity || m == Method::mpc_acceleration; }
+
+inline const char* cg_name(predik::CgMethod m) {
+  switch (m) {
+    case predik::CgMethod::fletcher_reeves: return "fr";
+    case predik::CgMethod::polak_ribiere: return "pr";
+    case predik::CgMethod::steepest_descent: return "sd";
+  }
+  return "?";
+}
+
+/// Capacity of the MPC horizon (compile time; --horizon is checked against it).
+constexpr int mpc_capacity = 400;
+/// Capacity of the whole-trajectory workspace of `global` (steps).
+constexpr int global_capacity = 4000;
+
+/// Solver settings of one run (the robot, task, costs, h and gains live in
+/// the scenario object).
+struct RunConfig {
+  Method method = Method::mpc_acceleration;
+  int horizon_steps = 200;    ///< MPC horizon [steps of h], ≤ mpc_capacity
+  int steps_per_cycle = 1;    ///< MPC cycle / h
+  int iterations = 1;         ///< CG iterations per MPC cycle; global: the cap
+  double c_v = 1.0;           ///< OCP weight of q̇ᵀq̇
+  double c_a = 0.01;          ///< OCP weight of the input norm (û on acc. level, u on vel. level)
+  predik::Level global_level = predik::Level::velocity;
+  predik::CgMethod cg = predik::CgMethod::fletcher_reeves;
+  double tolerance = 1e-6;    ///< CG relative-decrease exit (Algorithm 1's ε)
+  int plans_every = 0;        ///< MPC: keep the whole plan of every n-th cycle (0: none)
+};
+
+/// Everything a run produced.
+struct RunResult {
+  std::string scenario;
+  Method method = Method::local;
+  double horizon = 0.0;  ///< [s]: MPC horizon, global: the whole run, local/min-norm: 0
+  double h = 0.01;
+  int dof = 0;
+  int steps = 0;         ///< recorded rows
+  std::vector<std::string> columns;
+  std::vector<double> rows;  ///< steps × columns.size(), row-major
+  // figures
+  double cost = 0.0;
+  double peak_eps = 0.0;
+  double mean_eps = 0.0;
+  double min_dist = 1e300;
+  double max_track_err = 0.0;
+  double max_ori_err = 0.0;
+  double max_qdd = 0.0;
+  long iterations = 0;
+  int limit_steps = 0;    ///< steps with q outside the joint limits
+  int failed_cycles = 0;  ///< MPC cycles / steps that returned an error status
+  std::vector<double> solve_us;
+  double solve_us_median = 0.0;
+  double solve_us_max = 0.0;
+  std::vector<double> cg_trace;  ///< global: Φ after j = 0, 1, … accepted CG iterations
+  std::vector<double> plans;     ///< MPC: rows (t_cycle, t, qd_0..qd_{n-1}) of the kept plans
+  predik::Status status = predik::Status::ok;  ///< first error, else ok
+  std::size_t workspace_bytes = 0;  ///< sizeof the solver's workspace / controller
+};
+
+// --- helpers -----------------------------------------------------------------
+
+/// Forbids Eigen's heap while alive (when compiled with EIGEN_RUNTIME_NO_MALLOC).
+struct NoEigenMalloc {
+  NoEigenMalloc() {
+#ifdef EIGEN_RUNTIME_NO_MALLOC
+    Eigen::internal::set_is_malloc_allowed(false);
+#endif
+  }
+  ~NoEigenMalloc() {
+#ifdef EIGEN_RUNTIME_NO_MALLOC
+    Eigen::internal::set_is_malloc_allowed(true);
+#endif
+  }
+  NoEigenMalloc(const NoEigenMalloc&) = delete;
+  NoEigenMalloc& operator=(const NoEigenMalloc&) = delete;
+};
+
+using Clock = std::chrono::steady_clock;
+inline double micros(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::micro>(b - a).count();
+}
+
+inline double median_of(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const std::size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
+  return v[mid];
+}
+
+/// Accumulates rows and figures from the sequence (t_k, q_k, q̇_k).
+template <class Sc>
+class Recorder {
+ public:
+  using JV = typename Sc::JointVector;
+  static constexpr int n = Sc::dof;
+
+  Recorder(const Sc& sc, RunResult& res) : sc_(sc), res_(res) {
+    res_.dof = n;
+    res_.h = sc.h;
+    res_.columns.clear();
+    res_.columns.push_back("t");
+    for (int i = 0; i < n; ++i) res_.columns.push_back("q_" + std::to_string(i));
+    for (int i = 0; i < n; ++i) res_.columns.push_back("qd_" + std::to_string(i));
+    for (const char* c : {"x_err", "e_ps", "d_min", "ori_err", "c_q"}) res_.columns.push_back(c);
+    res_.rows.reserve(static_cast<std::size_t>(sc.steps) * res_.columns.size());
+  }
+
+  void add(double t, const JV& q, const JV& qd) {
+    predik::ChainData<double, n> fk;
+    if (predik::forward_kinematics(sc_.model, fk, q) != predik::Status::ok) {
+      if (res_.status == predik::Status::ok) res_.status = predik::Status::not_finite_input;
+      return;
+    }
+    const predik::PathSample<double> ref = sc_.path.sample(t);
+    const double x_err = (ref.p - fk.tool.p).norm();
+    double ori_err = 0.0;
+    if constexpr (Sc::Task::dim == 6)
+      ori_err = predik::so3_log(Eigen::Matrix3d(ref.R.transpose() * fk.tool.R)).norm();
+    typename Sc::CData cd;
+    (void)predik::collision_distances(sc_.collision, sc_.model, fk, cd);
+    const double d = cd.min_distance;
+    const double e = Sc::pseudoenergy(qd);
+    const double c = sc_.cost.value(sc_.model, fk, q);
+    if (predik::check_joint_limits(sc_.model, q) != predik::Status::ok) ++res_.limit_steps;
+
+    res_.rows.push_back(t);
+    for (int i = 0; i < n; ++i) res_.rows.push_back(q(i));
+    for (int i = 0; i < n; ++i) res_.rows.push_back(qd(i));
+    for (double v : {x_err, e, d, ori_err, c}) res_.rows.push_back(v);
+    ++res_.steps;
+
+    res_.cost += sc_.h * (qd.squaredNorm() + c);
+    res_.peak_eps = std::max(res_.peak_eps, e);
+    energy_sum_ += e;
+    res_.min_dist = std::min(res_.min_dist, d);
+    res_.max_track_err = std::max(res_.max_track_err, x_err);
+    res_.max_ori_err = std::max(res_.max_ori_err, ori_err);
+    if (have_prev_) res_.max_qdd = std::max(res_.max_qdd, ((qd - prev_qd_) / sc_.h).cwiseAbs().maxCoeff());
+    prev_qd_ = qd;
+    have_prev_ = true;
+  }
+
+  void finish() {
+    res_.mean_eps = res_.steps > 0 ? energy_sum_ / res_.steps : 0.0;
+    if (res_.steps == 0) res_.min_dist = 0.0;
+    res_.solve_us_median = median_of(res_.solve_us);
+    res_.solve_us_max = res_.solve_us.empty() ? 0.0 : *std::max_element(res_.solve_us.begin(), res_.solve_us.end());
+  }
+
+ private:
+  const Sc& sc_;
+  RunResult& res_;
+  JV prev_qd_ = JV::Zero();
+  bool have_prev_ = false;
+  double energy_sum_ = 0.0;
+};
+
+template <class Sc>
+using ScOcp = predik::Ocp<typename Sc::Task, double, Sc::dof, typename Sc::Cost, typename Sc::Path>;
+
+/// The OCP of a scenario (its cost, path, h and gains) with the run's weights.
+template <class Sc>
+ScOcp<Sc> make_ocp(const Sc& sc, const RunConfig& cfg) {
+  ScOcp<Sc> ocp;
+  ocp.model = &sc.model;
+  ocp.path = &sc.path;
+  ocp.cost = sc.cost;
+  ocp.params.h = sc.h;
+  ocp.params.c_v = cfg.c_v;
+  ocp.params.c_a = cfg.c_a;
+  ocp.params.ik = sc.params;
+  return ocp;
+}
+
+// --- the methods ---------------------------------------------------------------
+
+/// min-norm (α = 0, no cost) or local (the scenario's α and cost C).
+template <class Sc>
+void run_local(const Sc& sc, bool min_norm, RunResult& res) {
+  using JV = typename Sc::JointVector;
+  static predik::LocalIkData<double, Sc::dof, typename Sc::Task> data;
+  res.workspace_bytes = sizeof(data);
+  auto params = sc.params;
+  if (min_norm) params.alpha = 0.0;
+  Recorder<Sc> rec(sc, res);
+  res.solve_us.reserve(static_cast<std::size_t>(sc.steps));
+  JV q = sc.q0, q_next = JV::Zero(), qd = JV::Zero();
+  for (int k = 0; k < sc.steps; ++k) {
+    const double t = sc.h * k;
+    predik::Status st = predik::Status::ok;
+    const Clock::time_point t0 = Clock::now();
+    {
+      NoEigenMalloc guard;
+      const predik::PathSample<double> ref = sc.path.sample(t);
+      st = min_norm ? predik::local_ik_step<typename Sc::Task>(sc.model, data, ref, q, sc.h, params,
+                                                               predik::NoCost{}, q_next, qd)
+                    : predik::local_ik_step<typename Sc::Task>(sc.model, data, ref, q, sc.h, params, sc.cost,
+                                                               q_next, qd);
+    }
+    res.solve_us.push_back(micros(t0, Clock::now()));
+    if (predik::is_error(st) && st != predik::Status::joint_limit_violation) {
+      ++res.failed_cycles;
+      res.status = st;
+      break;
+    }
+    rec.add(t, q, qd);
+    q = q_next;
+  }
+  rec.finish();
+}
+
+template <class Sc, predik::Level L>
+using GlobalWorkspace = predik::HorizonWorkspace<typename Sc::Task, double, Sc::dof, global_capacity, L,
+                                                 predik::KinematicsPolicy::recompute>;
+
+/// Whole-trajectory optimum from the min-norm solution (zero input).
+template <class Sc, predik::Level L>
+void run_global(const Sc& sc, const RunConfig& cfg, RunResult& res) {
+  using JV = typename Sc::JointVector;
+  static GlobalWorkspace<Sc, L> ws;  // ~ 5 n doubles per step: static storage
+  res.workspace_bytes = sizeof(ws);
+  if (ws.set_length(sc.steps) != predik::Status::ok) {
+    res.status = predik::Status::bad_argument;
+    return;
+  }
+  for (auto& x : ws.input) x.setZero();
+  const ScOcp<Sc> ocp = make_ocp(sc, cfg);
+  predik::CgOptions<double> opt;
+  opt.method = cfg.cg;
+  opt.max_iterations = cfg.iterations;
+  opt.relative_tolerance = cfg.tolerance;
+  predik::CgState<double> state;
+  res.cg_trace.clear();
+  res.cg_trace.reserve(static_cast<std::size_t>(cfg.iterations) + 2);  // the trace hook must not allocate
+  std::vector<double>& trace = res.cg_trace;
+  predik::CgResult<double> r;
+  const Clock::time_point t0 = Clock::now();
+  {
+    NoEigenMalloc guard;
+    r = predik::global_solve(ocp, ws, sc.q0, JV::Zero().eval(), 0.0, opt, state, [&trace](int, double c) {
+      trace.push_back(c);
+      return true;
+    });
+  }
+  res.solve_us.push_back(micros(t0, Clock::now()));
+  // trace[j] = Φ after j accepted iterations; the last entry is the result.
+  trace.resize(std::min(trace.size(), static_cast<std::size_t>(r.iterations)));
+  trace.push_back(r.cost);
+  res.iterations = r.iterations;
+  if (predik::is_error(r.status)) {
+    res.status = r.status;
+    res.failed_cycles = 1;
+    return;
+  }
+  Recorder<Sc> rec(sc, res);
+  for (int k = 0; k < sc.steps; ++k) {
+    const auto uk = static_cast<std::size_t>(k);
+    rec.add(sc.h * k, ws.q[uk], JV((ws.q[uk + 1] - ws.q[uk]) / sc.h));
+  }
+  rec.finish();
+}
+
+template <class Sc, predik::Level L>
+using Controller = predik::MpcController<typename Sc::Task, double, Sc::dof, mpc_capacity, L,
+                                         predik::KinematicsPolicy::cache, typename Sc::Cost, typename Sc::Path>;
+
+/// The controller of a scenario and level (static storage: it is large).
+template <class Sc, predik::Level L>
+Controller<Sc, L>& controller() {
+  static Controller<Sc, L> c;
+  return c;
+}
+
+/// Closed-loop MPC: step(q, u, t) once per cycle, apply its setpoints.
+template <class Sc, predik::Level L>
+void run_mpc(const Sc& sc, const RunConfig& cfg, RunResult& res) {
+  using JV = typename Sc::JointVector;
+  Controller<Sc, L>& mpc = controller<Sc, L>();
+  res.workspace_bytes = sizeof(mpc);
+  predik::MpcOptions<double> opt;
+  opt.iterations_per_cycle = cfg.iterations;
+  opt.steps_per_cycle = cfg.steps_per_cycle;
+  opt.horizon_steps = cfg.horizon_steps;
+  opt.cg.method = cfg.cg;
+  opt.cg.relative_tolerance = cfg.tolerance;
+  const predik::Status init = mpc.init(make_ocp(sc, cfg), opt);
+  if (init != predik::Status::ok) {
+    res.status = init;
+    res.failed_cycles = 1;
+    return;
+  }
+  Recorder<Sc> rec(sc, res);
+  const int spc = cfg.steps_per_cycle;
+  res.solve_us.reserve(static_cast<std::size_t>(sc.steps / spc + 1));
+  JV q = sc.q0, u = JV::Zero();
+  int cycle = 0;
+  for (int k = 0; k < sc.steps; k += spc, ++cycle) {
+    const double t = sc.h * k;
+    predik::MpcOutput<double, Sc::dof> out;
+    const Clock::time_point t0 = Clock::now();
+    {
+      NoEigenMalloc guard;
+      out = mpc.step(q, u, t);
+    }
+    res.solve_us.push_back(micros(t0, Clock::now()));
+    res.iterations += out.cg.iterations;
+    const auto& ws = mpc.workspace();
+    const int take = std::min(spc, sc.steps - k);
+    if (predik::is_error(out.status)) {
+      // The controller holds its last valid setpoint: the simulated robot
+      // stands still for this cycle.
+      ++res.failed_cycles;
+      if (res.status == predik::Status::ok) res.status = out.status;
+      for (int j = 0; j < take; ++j) rec.add(sc.h * (k + j), q, JV::Zero());
+      continue;
+    }
+    for (int j = 0; j < take; ++j) {
+      const auto uj = static_cast<std::size_t>(j);
+      rec.add(sc.h * (k + j), ws.q[uj], JV((ws.q[uj + 1] - ws.q[uj]) / sc.h));
+    }
+    if (cfg.plans_every > 0 && cycle % cfg.plans_every == 0) {
+      for (int j = 0; j < ws.length; ++j) {
+        const auto uj = static_cast<std::size_t>(j);
+        res.plans.push_back(t);
+        res.plans.push_back(t + sc.h * j);
+        const JV qd = (ws.q[uj + 1] - ws.q[uj]) / sc.h;
+        for (int i = 0; i < Sc::dof; ++i) res.plans.push_back(qd(i));
+      }
+    }
+    // Apply the setpoint (a shorter last cycle applies the planned state at
+    // the end of the run).
+    q = ws.q[static_cast<std::size_t>(take)];
+    if constexpr (L == predik::Level::acceleration) u = ws.u[static_cast<std::size_t>(take)];
+  }
+  rec.finish();
+}
+
+/// Run `cfg.method` on the scenario (sc.steps steps of sc.h from sc.q0).
+template <class Sc>
+RunResult run_method(const Sc& sc, const char* scenario, const RunConfig& cfg) {
+  RunResult res;
+  res.scenario = scenario;
+  res.method = cfg.method;
+  switch (cfg.method) {
+    case Method::min_norm: run_local(sc, true, res); break;
+    case Method::local: run_local(sc, false, res); break;
+    case Method::global:
+      res.horizon = sc.h * sc.steps;
+      if (cfg.global_level == predik::Level::acceleration)
+        run_global<Sc, predik::Level::acceleration>(sc, cfg, res);
+      else
+        run_global<Sc, predik::Level::velocity>(sc, cfg, res);
+      break;
+    case Method::mpc_velocity:
+      res.horizon = sc.h * cfg.horizon_steps;
+      run_mpc<Sc, predik::Level::velocity>(sc, cfg, res);
+      break;
+    case Method::mpc_acceleration:
+      res.horizon = sc.h * cfg.horizon_steps;
+      run_mpc<Sc, predik::Level::acceleration>(sc, cfg, res);
+      break;
+  }
+  return res;
+}
+
+// --- output --------------------------------------------------------------------
+
+/// The one-line machine-readable summary (same keys for every method).
+inline std::string summary_line(const RunResult& r) {
+  char buf[1024];
+  std::snprintf(buf, sizeof buf,
+                "summary method=%s horizon=%.6g cost=%.6g peak_eps=%.6g mean_eps=%.6g min_dist=%.6g "
+                "max_track_err=%.6g max_qdd=%.6g iters=%ld solve_us_median=%.6g solve_us_max=%.6g "
+                "scenario=%s max_ori_err=%.6g h=%.6g steps=%d limit_steps=%d failed_cycles=%d status=%s",
+                method_name(r.method), r.horizon, r.cost, r.peak_eps, r.mean_eps, r.min_dist, r.max_track_err,
+                r.max_qdd, r.iterations, r.solve_us_median, r.solve_us_max, r.scenario.c_str(), r.max_ori_err,
+                r.h, r.steps, r.limit_steps, r.failed_cycles, predik::to_string(r.status));
+  return buf;
+}
+
+/// Write a table (header + rows) as CSV; false on an I/O error.
+inline bool write_table(const std::string& path, const std::vector<std::string>& columns,
+                        const std::vector<double>& data) {
+  std::FILE* f = std::fopen(path.c_str(), "w");
+  if (f == nullptr) return false;
+  for (std::size_t i = 0; i < columns.size(); ++i) std::fprintf(f, "%s%s", i ? "," : "", columns[i].c_str());
+  std::fputc('\n', f);
+  const std::size_t w = columns.size();
+  for (std::size_t r = 0; w > 0 && r + w <= data.size(); r += w) {
+    for (std::size_t i = 0; i < w; ++i) std::fprintf(f, "%s%.9g", i ? "," : "", data[r + i]);
+    std::fputc('\n', f);
+  }
+  const bool ok = std::ferror(f) == 0;
+  return std::fclose(f) == 0 && ok;
+}
+
+/// Files of a run under `stem` (a path without extension):
+///   <stem>.csv          one row per step (columns above)
+///   <stem>_cg.csv       global: iteration, cost (Φ after j CG iterations)
+///   <stem>_plans.csv    MPC with plans_every > 0: t_cycle, t, qd_0..qd_{n-1}
+///   <stem>_summary.txt  the summary line, then `scene ...` (scenario geometry)
+/// Returns the paths written, or an empty list on an I/O error.
+inline std::vector<std::string> write_run(const RunResult& r, const std::string& stem, const std::string& scene) {
+  std::vector<std::string> paths;
+  const std::string csv = stem + ".csv";
+  if (!write_table(csv, r.columns, r.rows)) return {};
+  paths.push_back(csv);
+  if (!r.cg_trace.empty()) {
+    std::vector<double> t;
+    for (std::size_t j = 0; j < r.cg_trace.size(); ++j) {
+      t.push_back(static_cast<double>(j));
+      t.push_back(r.cg_trace[j]);
+    }
+    const std::string p = stem + "_cg.csv";
+    if (!write_table(p, {"iteration", "cost"}, t)) return {};
+    paths.push_back(p);
+  }
+  if (!r.plans.empty()) {
+    std::vector<std::string> cols{"t_cycle", "t"};
+    for (int i = 0; i < r.dof; ++i) cols.push_back("qd_" + std::to_string(i));
+    const std::string p = stem + "_plans.csv";
+    if (!write_table(p, cols, r.plans)) return {};
+    paths.push_back(p);
+  }
+  const std::string s = stem + "_summary.txt";
+  std::FILE* f = std::fopen(s.c_str(), "w");
+  if (f == nullptr) return {};
+  std::fprintf(f, "%s\nscene %s\n", summary_line(r).c_str(), scene.c_str());
+  if (std::fclose(f) != 0) return {};
+  paths.push_back(s);
+  return paths;
+}
+
+}  // namespace predik_examples

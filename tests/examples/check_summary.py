@@ -1,0 +1,269 @@
+#!/usr/bin/env python3
+"""Runs the example programs the way a user does and checks what they print
+and write (registered with CTest in examples/CMakeLists.txt). Plain Python 3,
+no third-party modules.
+
+  check_summary.py methods PROGRAM OUTDIR [-- ARGS...]
+      every method (min-norm, local, global, mpc-velocity, mpc-acceleration,
+      and mpc-acceleration with a cycle of two steps) with ARGS (a short
+      variant of the scenario); checks the summary keys and values, the CSV
+      files, and the paper's orderings: every predictive method has a lower
+      peak pseudoenergy than the local baseline and no collision, and the
+      global optimum costs less than the local and min-norm runs.
+  check_summary.py bad-options PROGRAM [planar|crops9]
+      malformed command lines: exit code 2, a message on stderr, no summary.
+  check_summary.py help PROGRAM
+      --help exits 0 and documents the options.
+  check_summary.py demo PROGRAM OUTDIR
+      predik_demo --no-pictures: table, files, summary lines of all runs,
+      and the paper's claims on the full-length runs.
+"""
+import csv
+import math
+import os
+import subprocess
+import sys
+
+SUMMARY_KEYS = ["method", "horizon", "cost", "peak_eps", "mean_eps", "min_dist", "max_track_err",
+                "max_qdd", "iters", "solve_us_median", "solve_us_max"]
+TEXT_KEYS = {"method", "scenario", "status", "file"}
+METHODS = ["min-norm", "local", "global", "mpc-velocity", "mpc-acceleration"]
+
+failures = []
+
+
+def check(cond, what):
+    if not cond:
+        failures.append(what)
+        print("FAIL: " + what)
+    return cond
+
+
+def run(cmd, timeout=600):
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, timeout=timeout,
+                       universal_newlines=True)
+    return p.returncode, p.stdout, p.stderr
+
+
+def parse_summary(line):
+    """'summary k=v k=v ...' -> dict (values of numeric keys as float)."""
+    words = line.split()
+    if not words or words[0] != "summary":
+        return None
+    out = {}
+    for w in words[1:]:
+        if "=" not in w:
+            return None
+        k, v = w.split("=", 1)
+        if k in TEXT_KEYS:
+            out[k] = v
+        else:
+            try:
+                out[k] = float(v)
+            except ValueError:
+                out[k] = v  # reported as not finite below
+    return out
+
+
+def check_summary(s, label, method=None):
+    if not check(s is not None, "%s: no parsable summary line" % label):
+        return False
+    ok = True
+    for k in SUMMARY_KEYS:
+        ok &= check(k in s, "%s: summary key %s missing" % (label, k))
+    for k, v in s.items():
+        if k in TEXT_KEYS:
+            continue
+        ok &= check(isinstance(v, float) and math.isfinite(v), "%s: %s=%r is not a finite number" % (label, k, v))
+    if method is not None:
+        ok &= check(s.get("method") == method, "%s: method=%s, expected %s" % (label, s.get("method"), method))
+    return ok
+
+
+def check_csv(path, label, steps):
+    if not check(os.path.isfile(path), "%s: %s not written" % (label, path)):
+        return
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    n = sum(1 for h in header if h.startswith("q_"))
+    expected = ["t"] + ["q_%d" % i for i in range(n)] + ["qd_%d" % i for i in range(n)] + ["x_err", "e_ps", "d_min"]
+    check(n > 0 and header[:len(expected)] == expected, "%s: CSV header %s" % (label, header[:len(expected) + 1]))
+    check(len(rows) - 1 == int(steps), "%s: %d CSV rows, summary says steps=%s" % (label, len(rows) - 1, steps))
+    bad = [r for r in rows[1:] if len(r) != len(header) or not all(math.isfinite(float(x)) for x in r)]
+    check(not bad, "%s: %d CSV rows malformed or not finite" % (label, len(bad)))
+    if len(rows) > 2:
+        h = float(rows[2][0]) - float(rows[1][0])
+        check(h > 0, "%s: time column not increasing" % label)
+
+
+def summary_of(stdout):
+    lines = [l for l in stdout.splitlines() if l.startswith("summary ")]
+    return parse_summary(lines[-1]) if len(lines) == 1 else None
+
+
+def cmd_methods(program, outdir, args):
+    name = os.path.basename(program)
+    runs = {}
+    variants = [(m, m, []) for m in METHODS] + [("mpc-acceleration", "mpc-acceleration-cycle2",
+                                                 ["--cycle", "0.02", "--iters", "2"])]
+    for method, tag, extra in variants:
+        cmd = [program, "--method", method, "--out", outdir, "--name", "%s_%s" % (name, tag)] + args + extra
+        code, out, err = run(cmd)
+        label = "%s %s" % (name, tag)
+        print("$ " + " ".join(cmd))
+        print(out.strip())
+        if not check(code == 0, "%s: exit code %d (%s)" % (label, code, err.strip())):
+            continue
+        s = summary_of(out)
+        if check_summary(s, label, method):
+            runs[tag] = s
+            check(s.get("status") == "ok", "%s: status=%s" % (label, s.get("status")))
+            check_csv(os.path.join(outdir, "%s_%s.csv" % (name, tag)), label, s.get("steps", -1))
+        if method == "global":
+            check(os.path.isfile(os.path.join(outdir, "%s_%s_cg.csv" % (name, tag))), "%s: _cg.csv missing" % label)
+    if not all(t in runs for t in ["min-norm", "local", "global", "mpc-velocity", "mpc-acceleration"]):
+        return
+    local = runs["local"]
+    for tag in ["global", "mpc-velocity", "mpc-acceleration", "mpc-acceleration-cycle2"]:
+        if tag not in runs:
+            continue
+        s = runs[tag]
+        check(s["peak_eps"] < local["peak_eps"],
+              "%s: peak pseudoenergy %g of %s not below the local baseline's %g" % (name, s["peak_eps"], tag,
+                                                                                   local["peak_eps"]))
+        check(s["min_dist"] > 0.0, "%s: %s collides (min_dist %g)" % (name, tag, s["min_dist"]))
+        check(s["max_track_err"] < 0.01, "%s: %s tracking error %g" % (name, tag, s["max_track_err"]))
+    check(runs["global"]["cost"] < local["cost"], "%s: global cost not below local" % name)
+    check(runs["global"]["cost"] < runs["min-norm"]["cost"], "%s: global cost not below min-norm" % name)
+    check(runs["min-norm"]["iters"] == 0 and runs["local"]["iters"] == 0, "%s: iterations of local laws" % name)
+    check(runs["mpc-acceleration-cycle2"]["steps"] == runs["mpc-acceleration"]["steps"],
+          "%s: a 2-step cycle must still record every step" % name)
+    check(runs["mpc-acceleration-cycle2"]["iters"] <= runs["mpc-acceleration"]["iters"] + 1,
+          "%s: cycle 2h with 2 iterations per cycle: at most as many iterations as 1 per step" % name)
+
+
+BAD_COMMON = [
+    ["--method", "nope"],
+    ["--method"],
+    ["--horizon", "abc"],
+    ["--horizon", "5"],           # 500 steps > capacity 400
+    ["--horizon", "1e400"],
+    ["--step", "0"],
+    ["--step", "nan"],
+    ["--cycle", "0.015"],         # not a multiple of h = 0.01
+    ["--cycle", "3", "--horizon", "2"],
+    ["--iters", "-1"],
+    ["--iters", "2.5"],
+    ["--gain", "-1"],
+    ["--cv", "inf"],
+    ["--duration", "100", "--method", "global"],  # 10000 steps > 4000
+    ["--duration", "0"],
+    ["--level", "jerk"],
+    ["--cg", "bfgs"],
+    ["--frobnicate"],
+    ["--help=yes"],
+    ["stray-argument"],
+    ["--name", "a/b"],
+]
+BAD_PLANAR = [["--obstacle", "1,2"], ["--obstacle", "1,2,-0.1"], ["--obstacle", "1,2,x"],
+              ["--line", "1,2,3"], ["--line", "9,9,9,-9"], ["--line", "1,1,1,1"]]
+BAD_CROPS9 = [["--joint-limit-weight", "-1"], ["--obstacle", "1,2,3"]]
+
+
+def cmd_bad_options(program, which):
+    bad = BAD_COMMON + (BAD_PLANAR if which == "planar" else BAD_CROPS9 if which == "crops9" else [])
+    name = os.path.basename(program)
+    for args in bad:
+        code, out, err = run([program] + args, timeout=120)
+        label = "%s %s" % (name, " ".join(args))
+        print("$ %s -> exit %d: %s" % (label, code, err.strip()))
+        check(code == 2, "%s: exit code %d, expected 2 (a negative code is a crash)" % (label, code))
+        check(err.strip() != "" and name in err, "%s: no message on stderr" % label)
+        check("summary " not in out, "%s: printed a summary" % label)
+
+
+def cmd_help(program):
+    code, out, err = run([program, "--help"], timeout=60)
+    check(code == 0, "--help: exit code %d" % code)
+    for opt in ["--method", "--horizon", "--step", "--cycle", "--iters", "--cv", "--ca", "--collision-weight",
+                "--activation", "--gain", "--alpha", "--duration", "--out", "min-norm", "mpc-acceleration"]:
+        check(opt in out, "--help does not mention %s" % opt)
+
+
+def cmd_demo(program, outdir):
+    code, out, err = run([program, "--out", outdir, "--no-pictures"], timeout=600)
+    print(out)
+    if not check(code == 0, "predik_demo: exit code %d (%s)" % (code, err.strip())):
+        return
+    for text in ["local baseline", "MPC acc., 2 s horizon", "peak E", "min d", "results: ", "pictures: "]:
+        check(text in out, "predik_demo: output lacks '%s'" % text)
+    path = os.path.join(outdir, "summaries.txt")
+    if not check(os.path.isfile(path), "predik_demo: %s missing" % path):
+        return
+    runs = {}
+    with open(path) as f:
+        for line in f:
+            s = parse_summary(line)
+            if check_summary(s, "summaries.txt: " + line[:60]):
+                runs[s["file"]] = s
+    check(len(runs) == 23, "predik_demo: %d runs in summaries.txt, expected 23" % len(runs))
+    for stem, s in runs.items():
+        check(os.path.isfile(os.path.join(outdir, stem)), "predik_demo: %s missing" % stem)
+    p4, c9 = "planar4_obstacle_", "crops9_self_collision_"
+    try:
+        for sc in (p4, c9):
+            lo = runs[sc + "local.csv"]
+            for pred in ["global.csv", "mpc-acceleration_2s.csv", "mpc-velocity_2s.csv"]:
+                s = runs[sc + pred]
+                check(s["peak_eps"] <= 0.5 * lo["peak_eps"], "%s%s: peak E %g not <= half the local %g"
+                      % (sc, pred, s["peak_eps"], lo["peak_eps"]))
+                check(s["min_dist"] > 0.0, "%s%s collides" % (sc, pred))
+                check(s["cost"] < lo["cost"], "%s%s: cost not below local" % (sc, pred))
+        check(runs[c9 + "min-norm.csv"]["min_dist"] < 0.0, "crops9 min-norm should collide (scenarios.md)")
+        # Fig. 4: CG needs at most a third of steepest descent's iterations
+        # to come within 1e-3 of the best cost.
+        traces = {}
+        for m in ("fr", "sd"):
+            with open(os.path.join(outdir, p4 + "global-acceleration_%s_cg.csv" % m)) as f:
+                traces[m] = [float(r[1]) for r in list(csv.reader(f))[1:]]
+        best = min(min(t) for t in traces.values())
+        reach = {m: next((j for j, c in enumerate(t) if c <= best * (1 + 1e-3)), 10 ** 6) for m, t in traces.items()}
+        check(3 * reach["fr"] <= reach["sd"], "Fig. 4: CG %d vs steepest descent %d iterations" % (reach["fr"], reach["sd"]))
+        # Fig. 5/6: the velocity level jumps, the acceleration level is smooth.
+        v, a = runs[p4 + "mpc-velocity_0.5s_5it.csv"], runs[p4 + "mpc-acceleration_0.5s_5it.csv"]
+        check(v["max_qdd"] >= 5 * a["max_qdd"], "Fig. 5/6: max |qdd| velocity %g vs acceleration %g"
+              % (v["max_qdd"], a["max_qdd"]))
+        check(os.path.isfile(os.path.join(outdir, p4 + "mpc-velocity_0.5s_5it_plans.csv")), "Fig. 5 plans missing")
+    except KeyError as e:
+        check(False, "predik_demo: run %s missing from summaries.txt" % e)
+
+
+def main(argv):
+    if len(argv) < 3:
+        print(__doc__)
+        return 2
+    mode, program = argv[1], argv[2]
+    if mode == "methods":
+        outdir = argv[3]
+        args = argv[5:] if len(argv) > 4 and argv[4] == "--" else argv[4:]
+        os.makedirs(outdir, exist_ok=True)
+        cmd_methods(program, outdir, args)
+    elif mode == "bad-options":
+        cmd_bad_options(program, argv[3] if len(argv) > 3 else "")
+    elif mode == "help":
+        cmd_help(program)
+    elif mode == "demo":
+        cmd_demo(program, argv[3])
+    else:
+        print("unknown mode %s" % mode)
+        return 2
+    if failures:
+        print("%d check(s) failed" % len(failures))
+        return 1
+    print("all checks passed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
