@@ -4,7 +4,12 @@
 #
 # Do not use this file directly: use a per-core file, which sets
 #   PREDIK_ARM_CORE_FLAGS   -mcpu/-mthumb/-mfloat-abi/-mfpu for the core
-# and then includes this file. Adding a core = a new 5-line file
+#   PREDIK_ARM_CORE         the core's name (cortex-m4f, ...), optional
+#   PREDIK_ARM_FPU          none | sp | dp (single / double precision FPU)
+#   PREDIK_ARM_BOARD        the board whose linker script and startup code
+#                           firmware uses (ports/cortex_m/<board>.ld), optional
+#   PREDIK_QEMU_MACHINE     the qemu-system-arm machine that runs it, optional
+# and then includes this file. Adding a core = a new short file
 # (see toolchain-arm-none-eabi-cortex-m4f.cmake).
 #
 # What this base sets:
@@ -23,7 +28,11 @@
 #   * linker: --gc-sections only. Pick the C library flavour per executable,
 #     e.g. --specs=nano.specs --specs=rdimon.specs (semihosting, QEMU) or
 #     --specs=nano.specs --specs=nosys.specs, together with a linker script
-#     and startup code for the board.
+#     and startup code for the board (cmake/predikFirmware.cmake does this
+#     for predik's programs: ports/cortex_m/).
+#   * with PREDIK_QEMU_MACHINE set, CMAKE_CROSSCOMPILING_EMULATOR is
+#     tools/qemu-run <machine>, so CTest runs firmware tests under
+#     qemu-system-arm (semihosting exit status).
 
 if(NOT DEFINED PREDIK_ARM_CORE_FLAGS)
   message(FATAL_ERROR
@@ -35,6 +44,13 @@ set(CMAKE_SYSTEM_NAME Generic)
 set(CMAKE_SYSTEM_PROCESSOR arm)
 if(DEFINED PREDIK_ARM_CORE)
   set(CMAKE_SYSTEM_VERSION "${PREDIK_ARM_CORE}")
+  set(PREDIK_TARGET_NAME "${PREDIK_ARM_CORE}")  # names firmware output (tools/footprint)
+endif()
+if(NOT DEFINED PREDIK_ARM_FPU)
+  set(PREDIK_ARM_FPU none)
+endif()
+if(DEFINED PREDIK_QEMU_MACHINE)
+  set(CMAKE_CROSSCOMPILING_EMULATOR "${CMAKE_CURRENT_LIST_DIR}/../tools/qemu-run;${PREDIK_QEMU_MACHINE}")
 endif()
 
 set(PREDIK_ARM_TOOLCHAIN_PREFIX "arm-none-eabi-" CACHE STRING
