@@ -245,6 +245,7 @@ TEST_CASE("planar4 collision model: links 3 and 4 against the obstacle circle") 
   // = segment-to-centre distance − 0.2 − 0.05.
   double th = 0;
   std::array<Vector3<double>, 5> joint{};
+  joint.fill(Vector3<double>::Zero());  // Eigen's default constructor does not initialise
   for (int i = 0; i < 4; ++i) {
     th += q(i);
     joint[static_cast<std::size_t>(i) + 1] =
