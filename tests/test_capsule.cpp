@@ -77,7 +77,10 @@ Ref brute_segment(const V3l& p1, const V3l& q1, const V3l& p2, const V3l& q2) {
   LD lo = 0, hi = 1;
   LD x1 = hi - g * (hi - lo), x2 = lo + g * (hi - lo), t;
   LD f1 = seg_F(p1, d1, p2, d2, x1, t), f2 = seg_F(p1, d1, p2, d2, x2, t);
-  while (hi - lo > 1e-16L) {
+  // The iteration cap never binds with an 80-bit long double (~80
+  // iterations reach 1e-16); where long double is double (Arm targets,
+  // tests/target) the bracket can stall at one ulp above 1e-16.
+  for (int it = 0; hi - lo > 1e-16L && it < 200; ++it) {
     if (f1 <= f2) {
       hi = x2;
       x2 = x1;
@@ -370,7 +373,12 @@ Capsule<float> capf(const V3f& a, const V3f& b, float r) { return Capsule<float>
 
 // ===========================================================================
 
-TEST_CASE("capsule: segment-segment distance matches brute force (double, >= 10000 pairs)") {
+// The double results are checked to ~1e-13 against the long double
+// reference: that needs a long double wider than double (x86-64: 64-bit
+// mantissa). Where long double is double (Arm targets, tests/target) the case
+// is reported as skipped; the float cases below still run there.
+TEST_CASE("capsule: segment-segment distance matches brute force (double, >= 10000 pairs)" *
+          doctest::skip(std::numeric_limits<long double>::digits < 64)) {
   PairGen gen(0x5eedcab5u);
   Stats st;
   long per_kind[k_count] = {};

@@ -239,8 +239,10 @@ TEST_CASE("collision cost setup validation and default state") {
   CHECK(cost.validate() == Status::bad_argument);
   cost.activation_distance = std::numeric_limits<double>::quiet_NaN();
   CHECK(cost.validate() == Status::not_finite_input);
-  // The cost is a pointer and two scalars: cheap to copy.
-  static_assert(sizeof(CollisionCost<CM>) <= sizeof(void*) + 2 * sizeof(double), "small");
+  // The cost is a pointer and two scalars: cheap to copy. (The pointer's
+  // slot is padded to the scalar's alignment on 32-bit targets.)
+  static_assert(sizeof(CollisionCost<CM>) <= std::max(sizeof(void*), alignof(double)) + 2 * sizeof(double),
+                "small");
 }
 
 // ---------------------------------------------------------------------------

@@ -15,7 +15,7 @@
 #include <cstdlib>
 #include <new>
 
-#if PREDIK_TEST_COUNT_MALLOC
+#if PREDIK_TEST_COUNT_MALLOC || defined(__NEWLIB__)
 #include <malloc.h>  // memalign, pvalloc
 #endif
 
@@ -131,11 +131,17 @@ inline void raw_free(void* ptr) noexcept { __libc_free(ptr); }
 namespace {
 inline void* raw_alloc(std::size_t size) noexcept { return std::malloc(size); }
 inline void* raw_aligned_alloc(std::size_t alignment, std::size_t size) noexcept {
+  if (alignment < sizeof(void*)) alignment = sizeof(void*);
+#if defined(__NEWLIB__)
+  // newlib (the bare-metal targets of tests/target) implements no
+  // posix_memalign; its memalign (<malloc.h>) has no size rule either.
+  return memalign(alignment, size);
+#else
   // posix_memalign, unlike aligned_alloc, has no size-multiple-of-alignment
   // rule (which ASan enforces).
   void* p = nullptr;
-  if (alignment < sizeof(void*)) alignment = sizeof(void*);
   return posix_memalign(&p, alignment, size) == 0 ? p : nullptr;
+#endif
 }
 inline void raw_free(void* ptr) noexcept { std::free(ptr); }
 }  // namespace
