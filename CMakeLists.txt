@@ -30,6 +30,17 @@ option(PREDIK_BUILD_COMPILE_CHECKS
   "Compile every public header on its own and instantiate the library in float (host and cross)"
   ${PROJECT_IS_TOP_LEVEL})
 option(PREDIK_INSTALL "Generate install rules and the predik CMake package" ${PROJECT_IS_TOP_LEVEL})
+# Target pieces default to on in cross builds (presets cortex-m*, *-linux):
+# firmware programs (examples/firmware) and the doctest files that run on the
+# target (tests/target), both run by CTest under QEMU.
+if(PROJECT_IS_TOP_LEVEL AND CMAKE_CROSSCOMPILING)
+  set(_predik_target_default ON)
+else()
+  set(_predik_target_default OFF)
+endif()
+option(PREDIK_BUILD_FIRMWARE "Build the target programs in examples/firmware (cross builds)" ${_predik_target_default})
+option(PREDIK_BUILD_TARGET_TESTS "Build selected doctest files for the target (tests/target, cross builds)"
+  ${_predik_target_default})
 
 if(PROJECT_IS_TOP_LEVEL)
   # Project code is compiled as strict ISO C++17 (-std=c++17, not gnu++17) so
@@ -109,6 +120,22 @@ if(PREDIK_BUILD_BENCHMARKS)
 endif()
 if(PREDIK_BUILD_EXAMPLES)
   add_subdirectory(examples)
+endif()
+if(PREDIK_BUILD_FIRMWARE)
+  enable_testing()
+  add_subdirectory(examples/firmware)
+endif()
+if(PREDIK_BUILD_TARGET_TESTS)
+  enable_testing()
+  add_subdirectory(tests/target)
+endif()
+# Host builds with tests: tests/test_firmware_host_equivalence.cpp compares
+# the host's float MPC loop with the Cortex-M firmware run under QEMU at test
+# time; the firmware is cross-built here as a nested project when the ARM
+# toolchain and qemu-system-arm are installed (else the test is skipped).
+if(PREDIK_BUILD_TESTS AND NOT CMAKE_CROSSCOMPILING AND TARGET test_firmware_host_equivalence)
+  include(predikFirmwareEquivalence)
+  predik_firmware_equivalence(test_firmware_host_equivalence)
 endif()
 
 # --- install + package ---------------------------------------------------------

@@ -1,0 +1,97 @@
+# examples/firmware/ — programs for the targets of the cross presets
+# (bare-metal Cortex-M under qemu-system-arm, Linux ARM under qemu-user).
+# Built when PREDIK_BUILD_FIRMWARE is on (default in cross builds).
+#
+#   mpc_n<H>[_printf]     mpc_firmware.cpp: crops9 acceleration-level MPC,
+#                         horizon capacity H (PREDIK_FIRMWARE_HORIZONS), in a
+#                         closed loop of simulated joints; cores with an FPU
+#                         and Linux boards
+#   local_ik[_printf]     local_ik_firmware.cpp: the local IK baseline only;
+#                         every core (the one program for M0+/M3)
+#
+# `_printf` = semihosted newlib-nano printf (with float); without the suffix
+# = no C library I/O at all (bare metal only). The heavy translation unit is
+# compiled once per horizon into an object library that both variants link,
+# so they differ exactly by the I/O (fw_io.hpp).
+#
+# CTest (label firmware) runs each program through CMAKE_CROSSCOMPILING_EMULATOR
+# (tools/qemu-run, qemu-user); a non-zero exit status or a fault fails the
+# test. tools/footprint measures these executables.
+include(predikFirmware)
+
+set(PREDIK_FIRMWARE_HORIZONS "15;50;200" CACHE STRING
+  "Horizon capacities of the MPC firmware (one program pair per value)")
+option(PREDIK_FIRMWARE_LOCAL_IK "Build the local-IK firmware" ON)
+
+# The MPC runs in float: it needs an FPU on bare metal (the FPU-less cores
+# get the local IK only until the fixed-point scalar arrives).
+if(PREDIK_TARGET_BARE_METAL AND PREDIK_ARM_FPU STREQUAL "none")
+  set(_mpc_horizons "")
+else()
+  set(_mpc_horizons ${PREDIK_FIRMWARE_HORIZONS})
+endif()
+
+set(_defs EIGEN_NO_MALLOC "PREDIK_FW_TARGET=\"${PREDIK_TARGET_NAME}\"")
+
+# Extra flags for the solver translation units on bare metal. GCC's -O2 only
+# unrolls loops completely when that does not grow the code; allowing it for
+# small loops (-fpeel-loops with a bound on the peeled size) unrolls Eigen's
+# fixed-size 6×9 / 6×6 kernels: −20 % instructions per horizon node for
+# +2 KB of text at N = 50 (measured with GCC 12.2: README "On the target").
+# -O3 would save −33 % but costs +18 KB. Set to "" for plain -O2.
+if(PREDIK_TARGET_BARE_METAL)
+  set(_hot_default "-fpeel-loops;--param=max-completely-peeled-insns=85")
+else()
+  set(_hot_default "")
+endif()
+set(PREDIK_FIRMWARE_HOT_FLAGS "${_hot_default}" CACHE STRING
+  "Extra compiler flags for the firmware's solver translation units")
+
+function(_predik_firmware_test name)
+  add_test(NAME firmware.${name} COMMAND ${name} ${ARGN})
+  set_tests_properties(firmware.${name} PROPERTIES
+    LABELS firmware TIMEOUT 900
+    FAIL_REGULAR_EXPRESSION "fault [A-Za-z]+ ipsr=|result=[a-oq-z]")
+endfunction()
+
+# The controller object's start-up constructor is cold code (mpc_controller.cpp).
+set_source_files_properties(mpc_controller.cpp PROPERTIES COMPILE_OPTIONS "${PREDIK_TARGET_COLD_FLAGS}")
+
+foreach(H IN LISTS _mpc_horizons)
+  set(_obj predik_fw_mpc_n${H})
+  add_library(${_obj} OBJECT mpc_firmware.cpp mpc_controller.cpp)
+  target_link_libraries(${_obj} PRIVATE predik_target_support predik::predik predik_warnings)
+  target_compile_definitions(${_obj} PRIVATE ${_defs} PREDIK_FW_HORIZON=${H} "PREDIK_FW_CONFIG=\"mpc_n${H}\"")
+  target_compile_options(${_obj} PRIVATE ${PREDIK_FIRMWARE_HOT_FLAGS})
+  predik_add_target_executable(mpc_n${H}_printf IO printf LIBRARIES ${_obj})
+  if(PREDIK_TARGET_BARE_METAL)
+    predik_add_target_executable(mpc_n${H} IO plain LIBRARIES ${_obj})
+  endif()
+  # Runs: the 2 s horizon over the whole scenario (350 cycles = 3.5 s,
+  # collision-free as in paper Fig. 7); the 0.15 s / 0.5 s horizons over the
+  # default 150 cycles (1.5 s, every setpoint printed by the printf variant):
+  # they do not foresee the column early enough and touch it at t ≈ 2.5 s,
+  # in double on the host as well (tests/test_predictive_scenarios.cpp
+  # reports short horizons without asserting them).
+  if(H GREATER_EQUAL 200)
+    _predik_firmware_test(mpc_n${H}_printf cycles=350 quiet)
+  else()
+    _predik_firmware_test(mpc_n${H}_printf)
+    if(PREDIK_TARGET_BARE_METAL)
+      _predik_firmware_test(mpc_n${H} quiet)
+    endif()
+  endif()
+endforeach()
+
+if(PREDIK_FIRMWARE_LOCAL_IK)
+  add_library(predik_fw_local_ik OBJECT local_ik_firmware.cpp)
+  target_link_libraries(predik_fw_local_ik PRIVATE predik_target_support predik::predik predik_warnings)
+  target_compile_definitions(predik_fw_local_ik PRIVATE ${_defs} "PREDIK_FW_CONFIG=\"local_ik\"")
+  target_compile_options(predik_fw_local_ik PRIVATE ${PREDIK_FIRMWARE_HOT_FLAGS})
+  predik_add_target_executable(local_ik_printf IO printf LIBRARIES predik_fw_local_ik)
+  _predik_firmware_test(local_ik_printf quiet)
+  if(PREDIK_TARGET_BARE_METAL)
+    predik_add_target_executable(local_ik IO plain LIBRARIES predik_fw_local_ik)
+    _predik_firmware_test(local_ik)
+  endif()
+endif()

@@ -1,0 +1,39 @@
+// examples/firmware/fw_io.hpp — the output of the firmware programs, with
+// two implementations linked alternatively (same text, same order):
+//
+//   io_printf.cpp  newlib-nano printf (with float) on semihosted stdout, or
+//                  the C library's stdout on Linux / the host
+//   io_plain.cpp   no C library I/O at all: a few lines of own formatting,
+//                  written to stdout with semihosting (ports/cortex_m)
+//
+// The footprint table compares firmware "with printf" and "without printf"
+// with exactly this difference. Lines are machine-readable; tools/footprint
+// and tests/test_firmware_host_equivalence.cpp parse them:
+//
+//   setpoint <cycle> <q_0> ... <q_n-1>     IEEE-754 bit patterns, 8 hex digits
+//   measure <label> <intervals>            the next <intervals> marker
+//                                          intervals (tools/qemu_insn_plugin)
+//                                          belong to <label>
+//   summary <program> key=value ...        one line at the end
+//
+// Floats in key=value pairs are printed as %.4e (the plain formatter is
+// accurate to about 1e-6 relative, enough for a summary; exact values are in
+// the setpoint lines).
+#pragma once
+
+#include <cstdint>
+
+namespace predik_fw {
+
+void out_text(const char* text);
+void out_setpoint(int cycle, const float* q, int n);
+void out_measure(const char* label, int intervals);
+
+// summary <program> key=value ... : begin, any number of fields, end.
+void out_summary_begin(const char* program);
+void out_field(const char* key, const char* value);
+void out_field(const char* key, long value);
+void out_field(const char* key, float value);
+void out_summary_end();
+
+}  // namespace predik_fw

@@ -1,0 +1,143 @@
+// examples/firmware/io_plain.cpp — fw_io.hpp without any C library I/O:
+// lines are formatted here and written to the host's stdout with
+// semihosting SYS_OPEN(":tt") + SYS_WRITE (ports/cortex_m/semihost.h). This
+// is the "without printf" firmware: no stdio, no dtoa, no allocator in the
+// image.
+#include <cstring>
+
+#include "fw_io.hpp"
+#include "cortex_m/semihost.h"
+
+namespace predik_fw {
+namespace {
+
+// One output line; flushed when full and at every end of line.
+class Line {
+ public:
+  void put(char c) {
+    if (len_ + 1 >= sizeof buf_) flush();
+    buf_[len_++] = c;
+    if (c == '\n') flush();
+  }
+  void put(const char* s) {
+    while (*s != '\0') put(*s++);
+  }
+  void put_unsigned(unsigned long v, int min_digits = 1) {
+    char digits[24];
+    int n = 0;
+    do {
+      digits[n++] = static_cast<char>('0' + static_cast<int>(v % 10u));
+      v /= 10u;
+    } while (v != 0u || n < min_digits);
+    while (n > 0) put(digits[--n]);
+  }
+  void put_signed(long v) {
+    if (v < 0) {
+      put('-');
+      put_unsigned(0ul - static_cast<unsigned long>(v));
+    } else {
+      put_unsigned(static_cast<unsigned long>(v));
+    }
+  }
+  void put_hex32(std::uint32_t v) {
+    for (int shift = 28; shift >= 0; shift -= 4) {
+      const unsigned d = (v >> shift) & 0xFu;
+      put(static_cast<char>(d < 10u ? '0' + static_cast<int>(d) : 'a' + static_cast<int>(d - 10u)));
+    }
+  }
+  // %.4e: normalised by repeated ×/÷ 10 in float (about 1e-6 relative).
+  void put_sci(float v) {
+    if (v != v) return put("nan");
+    if (v < 0.0f) {
+      put('-');
+      v = -v;
+    }
+    if (v > 3.4e38f) return put("inf");
+    int e = 0;
+    if (v != 0.0f) {
+      while (v >= 10.0f) {
+        v /= 10.0f;
+        ++e;
+      }
+      while (v < 1.0f) {
+        v *= 10.0f;
+        --e;
+      }
+    }
+    auto m = static_cast<unsigned long>(v * 10000.0f + 0.5f);
+    if (m >= 100000ul) {
+      m /= 10ul;
+      ++e;
+    }
+    put_unsigned(m / 10000ul);
+    put('.');
+    put_unsigned(m % 10000ul, 4);
+    put('e');
+    put(e < 0 ? '-' : '+');
+    put_unsigned(static_cast<unsigned long>(e < 0 ? -e : e), 2);
+  }
+  void flush() {
+    buf_[len_] = '\0';
+    if (len_ > 0) (void)predik_semihost_puts(buf_);
+    len_ = 0;
+  }
+
+ private:
+  char buf_[160];
+  unsigned len_ = 0;
+};
+
+Line line;
+
+}  // namespace
+
+void out_text(const char* text) {
+  line.put(text);
+  line.flush();
+}
+
+void out_setpoint(int cycle, const float* q, int n) {
+  line.put("setpoint ");
+  line.put_signed(cycle);
+  for (int i = 0; i < n; ++i) {
+    std::uint32_t bits = 0;
+    std::memcpy(&bits, &q[i], sizeof bits);
+    line.put(' ');
+    line.put_hex32(bits);
+  }
+  line.put('\n');
+}
+
+void out_measure(const char* label, int intervals) {
+  line.put("measure ");
+  line.put(label);
+  line.put(' ');
+  line.put_signed(intervals);
+  line.put('\n');
+}
+
+void out_summary_begin(const char* program) {
+  line.put("summary ");
+  line.put(program);
+}
+void out_field(const char* key, const char* value) {
+  line.put(' ');
+  line.put(key);
+  line.put('=');
+  line.put(value);
+}
+void out_field(const char* key, long value) {
+  line.put(' ');
+  line.put(key);
+  line.put('=');
+  line.put_signed(value);
+}
+void out_field(const char* key, float value) {
+  line.put(' ');
+  line.put(key);
+  line.put('=');
+  line.put_sci(value);
+}
+void out_summary_end() { line.put('\n'); }
+
+}  // namespace predik_fw

@@ -1,0 +1,192 @@
+// examples/firmware/mpc_loop.hpp — the control loop of the MPC firmware,
+// shared by the firmware (mpc_firmware.cpp, any target) and the host test
+// that compares both (tests/test_firmware_host_equivalence.cpp): the same
+// source, compiled for a Cortex-M and for the host, in float.
+//
+// Problem: crops9_self_collision (robots/scenarios.hpp), acceleration-level
+// MPC (paper §II-D, Algorithm 2), h = 10 ms, one horizon step per control
+// cycle, `iterations_per_cycle` CG iterations per cycle (default 1, at most
+// 4 backtracks per line search, see LoopParams), stage
+// cost c_v q̇ᵀq̇ + c_a ûᵀû + l_c (30 self-collision pairs, Eq. 38) + l_l
+// (joint limits, Eq. 37); KinematicsPolicy::recompute (least RAM).
+//
+// Plant: a simulated joint set of ideal position servos — every cycle the
+// joints take the commanded setpoint, which is also the next cycle's
+// initial state (the cycle runner's default in ports/, commanded-position
+// feedback). The loop checks every cycle and stops at the first failure:
+//   status       the controller returned an error Status (ok, singular,
+//                not_converged and deadline are fine: the last two are what a
+//                fixed iteration budget reports)
+//   not_finite   NaN/Inf in q, q̇ or u
+//   collision    a pair of the collision model at negative signed distance
+//   tracking     task error |e| at the setpoint above max_task_error
+//   joint_limit  setpoint outside the joint limits
+//   speed        a joint faster than max_joint_speed between setpoints
+// Exit status of the programs: static_cast<int>(Failure) (0 = none).
+#pragma once
+
+#include <cstdint>
+
+#include "predik/mpc.hpp"
+#include "predik/self_collision.hpp"
+#include "scenarios.hpp"
+
+namespace predik_fw {
+
+using S = float;
+using Scenario = predik::scenarios::Crops9SelfCollision<S>;
+using JointVector = Scenario::JointVector;
+constexpr int dof = Scenario::dof;
+
+template <int H>
+using Controller = predik::MpcController<Scenario::Task, S, dof, H, predik::Level::acceleration,
+                                         predik::KinematicsPolicy::recompute, Scenario::Cost, Scenario::Path>;
+using OcpType = predik::Ocp<Scenario::Task, S, dof, Scenario::Cost, Scenario::Path>;
+
+struct LoopParams {
+  int cycles = 150;               ///< control cycles of h = 10 ms (scenario: 350)
+  int iterations_per_cycle = 1;   ///< CG iterations per cycle
+  S max_task_error = 1e-3f;       ///< bound on |e| at every setpoint (m / rad mixed)
+  S max_joint_speed = 2.0f;       ///< bound on |q̇_i| between setpoints (rad/s, m/s)
+  /// Armijo backtracks per line search (CgOptions::max_backtracks, library
+  /// default 30). In float the achievable decrease of Φ late in a cycle
+  /// sequence is often below the rounding of Φ itself (relative ~1e-7), and
+  /// then all 31 trials fail: with 4, a failed line search costs 6 rollouts
+  /// instead of 32, which bounds the worst-case step (README "On the target").
+  int max_backtracks = 4;
+};
+
+enum class Failure : std::uint8_t { none = 0, init, status, not_finite, collision, tracking, joint_limit, speed };
+
+constexpr const char* to_string(Failure f) {
+  switch (f) {
+    case Failure::none: return "pass";
+    case Failure::init: return "init";
+    case Failure::status: return "status";
+    case Failure::not_finite: return "not_finite";
+    case Failure::collision: return "collision";
+    case Failure::tracking: return "tracking";
+    case Failure::joint_limit: return "joint_limit";
+    case Failure::speed: return "speed";
+  }
+  return "unknown";
+}
+
+/// What one cycle produced (passed to the observer).
+struct CycleRecord {
+  int cycle = 0;
+  S t = 0.0f;
+  JointVector q = JointVector::Zero();     ///< setpoint for t + h
+  JointVector qdot = JointVector::Zero();
+  S task_error = 0.0f;
+  S min_distance = 0.0f;
+  predik::Status status = predik::Status::ok;
+  int iterations = 0;
+  int rollouts = 0;
+};
+
+struct LoopResult {
+  int cycles = 0;                 ///< cycles completed without failure
+  Failure failure = Failure::none;
+  int failed_cycle = -1;
+  predik::Status status = predik::Status::ok;  ///< controller status of the failing / last cycle
+  int iterations = 0;
+  int rollouts = 0;
+  S max_task_error = 0.0f;
+  S min_distance = 1e30f;
+  S max_speed = 0.0f;
+};
+
+/// The OCP of the scenario (weights as in tests/test_predictive_scenarios).
+inline OcpType make_ocp(const Scenario& sc) {
+  OcpType ocp;
+  ocp.model = &sc.model;
+  ocp.path = &sc.path;
+  ocp.cost = sc.cost;
+  ocp.params.h = sc.h;
+  ocp.params.c_v = 1.0f;
+  ocp.params.c_a = 0.01f;
+  ocp.params.ik = sc.params;
+  return ocp;
+}
+
+/// Hooks around each controller step; the firmware puts its instruction
+/// markers here. budget() is the controller's budget callback (asked before
+/// every CG iteration; returning false stops the iteration).
+struct NoHooks {
+  void before_step(int) {}
+  bool budget(int, const S&) { return true; }
+  void after_step(int) {}
+};
+
+/// Run the closed loop; `observe(const CycleRecord&)` sees every completed
+/// cycle. `horizon_steps` 0 uses the controller's capacity H.
+template <int H, class Hooks, class Observer>
+LoopResult run_loop(const Scenario& sc, Controller<H>& mpc, const LoopParams& p, Hooks& hooks,
+                    Observer&& observe, int horizon_steps = 0) {
+  using predik::Status;
+  LoopResult r;
+  predik::MpcOptions<S> opt;
+  opt.iterations_per_cycle = p.iterations_per_cycle;
+  opt.steps_per_cycle = 1;
+  opt.horizon_steps = horizon_steps;
+  opt.cg.max_backtracks = p.max_backtracks;
+  if (sc.status != Status::ok || mpc.init(make_ocp(sc), opt) != Status::ok) {
+    r.failure = Failure::init;
+    return r;
+  }
+  JointVector q = sc.q0;  // simulated joints: position = last setpoint
+  JointVector u = JointVector::Zero();
+  predik::ChainData<S, dof> fk;
+  Scenario::CData cdata;
+  for (int k = 0; k < p.cycles; ++k) {
+    CycleRecord rec;
+    rec.cycle = k;
+    rec.t = sc.h * static_cast<S>(k);
+    hooks.before_step(k);
+    const auto out = mpc.step(q, u, rec.t, [&hooks](int j, const S& cost) { return hooks.budget(j, cost); });
+    hooks.after_step(k);
+    rec.q = out.q;
+    rec.qdot = out.qdot;
+    rec.task_error = out.task_error;
+    rec.status = out.status;
+    rec.iterations = out.cg.iterations;
+    rec.rollouts = out.cg.rollouts;
+    r.status = out.status;
+    r.iterations += out.cg.iterations;
+    r.rollouts += out.cg.rollouts;
+
+    Failure f = Failure::none;
+    if (predik::is_error(out.status)) {
+      f = Failure::status;
+    } else if (!predik::all_finite(out.q) || !predik::all_finite(out.qdot) || !predik::all_finite(out.u)) {
+      f = Failure::not_finite;
+    } else if (predik::forward_kinematics(sc.model, fk, out.q) != Status::ok ||
+               predik::collision_distances(sc.collision, sc.model, fk, cdata) != Status::ok ||
+               predik::collision_status(cdata) != Status::ok) {
+      f = Failure::collision;
+    } else if (!(out.task_error <= p.max_task_error)) {
+      f = Failure::tracking;
+    } else if (predik::check_joint_limits(sc.model, out.q) != Status::ok) {
+      f = Failure::joint_limit;
+    }
+    const S speed = ((out.q - q) / sc.h).cwiseAbs().maxCoeff();
+    if (f == Failure::none && !(speed <= p.max_joint_speed)) f = Failure::speed;
+    rec.min_distance = cdata.min_distance;
+    if (f != Failure::none) {
+      r.failure = f;
+      r.failed_cycle = k;
+      return r;
+    }
+    r.max_task_error = predik::max_of(r.max_task_error, out.task_error);
+    r.min_distance = predik::min_of(r.min_distance, cdata.min_distance);
+    r.max_speed = predik::max_of(r.max_speed, speed);
+    observe(static_cast<const CycleRecord&>(rec));
+    q = out.q;
+    u = out.u;
+    ++r.cycles;
+  }
+  return r;
+}
+
+}  // namespace predik_fw
