@@ -55,8 +55,9 @@
 // Everything is templated on the scalar; math goes through ADL (`using
 // std::sqrt; sqrt(x)`), constants through cst<S>() and tolerances through
 // Eigen::NumTraits<S>::epsilon(), so a fixed-point scalar can plug in (see
-// SsvLimits for the one thing such a scalar must specialise). No heap, no
-// exceptions, no RTTI.
+// SsvLimits for the one thing such a scalar must specialise, including the
+// power-of-two prescaling of the cores that an absolute resolution needs).
+// No heap, no exceptions, no RTTI.
 #pragma once
 
 #include <cmath>
@@ -122,10 +123,30 @@ struct Proximity {
 //   float : upper ~ 2^58  (coordinates up to ~3e8),  lower ~ 2^-23.5 (pair
 //           extent below ~0.3 mm is rescaled first: still exact, ~2x slower).
 // A saturating fixed-point scalar never produces NaN/Inf and loses precision
-// when rescaled, so it should specialise this struct with lower() = 0 and
-// upper() = highest() (never rescale).
+// when rescaled by a non-power of two, so it should specialise this struct
+// with lower() ~ one LSB and upper() = highest() (never take the cold path),
+// and with absolute_resolution = true (see below).
 template <class S>
 struct SsvLimits {
+  /// True for a scalar whose resolution is ABSOLUTE (fixed point). Squares
+  /// then lose digits: the core's 4th-degree terms (|d1 x d2|^2 of two 10 cm
+  /// links is ~1e-4) sit a few hundred LSBs above zero, and |c2 - c1|^2 of a
+  /// pair 1 mm apart a few LSBs, so s* and the core distance would keep only
+  /// a few bits. Such a scalar provides two more functions:
+  ///   static void core_scale(const S& scale2, S& up, S& down);
+  ///     up = 2^k, down = 2^-k: the cores run on the differences multiplied
+  ///     by `up` (exact), chosen so that the scaled squared extent sits in a
+  ///     fixed window of the range; parameters and normals are scale-free,
+  ///     the distance is multiplied back by `down`, witness points come from
+  ///     the input;
+  ///   static S norm(const Vector3<S>& v);
+  ///     |v| without rounding |v|^2 first (e.g. a wider accumulator), used
+  ///     for the core distance.
+  /// For floating point a multiplication by 2^k changes no rounding (it only
+  /// moves the exponent) and sqrt(|v|^2) is accurate to an ulp, so the
+  /// default is false and none of this is compiled.
+  static constexpr bool absolute_resolution = false;
+
   static S upper() noexcept {
     using std::sqrt;
     // sqrt(highest) / 64: sums of squares up to this value keep their squares
@@ -176,6 +197,49 @@ struct SegmentPairClosest {
   bool skew;      ///< true when d1, d2 are non-parallel (n has a direction)
 };
 
+/// clamp(num / den, lo, hi) for den > 0. Floating point divides and clamps
+/// (branch-free min/max); an absolute-resolution scalar compares first and
+/// divides only inside (lo, hi): the quotient it would clamp can exceed a
+/// fixed-point range (near-parallel lines, short segments), and saturating
+/// there would raise the scalar's overflow flag for a correct result.
+template <class S>
+EIGEN_ALWAYS_INLINE S clamped_ratio(const S& num, const S& den, const S& lo, const S& hi) noexcept {
+  if constexpr (SsvLimits<S>::absolute_resolution) {
+    return num <= lo * den ? lo : (hi * den <= num ? hi : num / den);
+  } else {
+    return clamp(num / den, lo, hi);
+  }
+}
+
+/// 1/|d|^2 of a core segment, 0 for a point (|d|^2 <= tiny); see
+/// segment_ratio. Not formed for an absolute-resolution scalar, where the
+/// reciprocal of a short segment would saturate.
+template <class S>
+EIGEN_ALWAYS_INLINE S inverse_length2(const S& d2, const S& tiny) noexcept {
+  if constexpr (SsvLimits<S>::absolute_resolution) {
+    static_cast<void>(d2);
+    static_cast<void>(tiny);
+    return cst<S>(0);
+  } else {
+    return tiny < d2 ? cst<S>(1) / d2 : cst<S>(0);
+  }
+}
+
+/// num / |d|^2 clamped to [lo, hi] for a segment of squared length d2, and
+/// clamp(0, lo, hi) for a point (d2 <= tiny). Floating point multiplies by
+/// the precomputed inverse (one division per segment); an absolute-resolution
+/// scalar takes clamped_ratio.
+template <class S>
+EIGEN_ALWAYS_INLINE S segment_ratio(const S& num, const S& d2, const S& inv_d2, const S& tiny,
+                                    const S& lo, const S& hi) noexcept {
+  if constexpr (SsvLimits<S>::absolute_resolution) {
+    static_cast<void>(inv_d2);
+    return tiny < d2 ? clamped_ratio(num, d2, lo, hi) : clamp(cst<S>(0), lo, hi);
+  } else {
+    return clamp(num * inv_d2, lo, hi);
+  }
+}
+
 /// Core of the segment-segment problem on precomputed differences
 /// d1 = q1 - p1, d2 = q2 - p2, r = p1 - p2, a = |d1|^2, e = |d2|^2.
 /// `scale2` is the pair's squared extent (>= SsvLimits::lower() is expected;
@@ -198,10 +262,11 @@ EIGEN_ALWAYS_INLINE void segment_pair_core(const Vector3<S>& d1, const Vector3<S
   //   seg 2 a point: t = 0 and s = clamp(-c / a) (projection of p2 onto seg 1)
   //   both points  : s = t = 0.
   // (The relative threshold also bounds 1/a by 1/(eps^2 lower), so it stays
-  // finite: no Inf * 0.)
+  // finite: no Inf * 0.) The divisions go through segment_ratio, which
+  // divides directly for a fixed-point scalar.
   const S tiny = SsvLimits<S>::point2() * scale2;
-  const S inv_a = tiny < a ? one / a : zero;
-  const S inv_e = tiny < e ? one / e : zero;
+  const S inv_a = inverse_length2(a, tiny);
+  const S inv_e = inverse_length2(e, tiny);
 
   o.n = d1.cross(d2);
   const S denom = o.n.squaredNorm();  // = a e - b^2 = |d1|^2 |d2|^2 sin^2
@@ -214,7 +279,7 @@ EIGEN_ALWAYS_INLINE void segment_pair_core(const Vector3<S>& d1, const Vector3<S
   if (o.skew) {
     // Closest points of the two infinite lines (cross-product form, see top
     // of file), clamped to segment 1.
-    s = clamp(d2.cross(r).dot(o.n) / denom, zero, one);
+    s = clamped_ratio(S(d2.cross(r).dot(o.n)), denom, zero, one);
   } else {
     // Parallel / anti-parallel / collinear (or a point segment): the closest
     // pairs form a set. Unique, continuous choice: project segment 2's end
@@ -223,9 +288,11 @@ EIGEN_ALWAYS_INLINE void segment_pair_core(const Vector3<S>& d1, const Vector3<S
     // overlap, the midpoint falls outside [0,1] and the clamp yields the
     // nearest end point; at the transition (overlap shrinking to one point)
     // both rules give that point, so the choice is continuous in the pose.
-    // The rule is symmetric in the two segments (same overlap).
-    const S u0 = -c * inv_a;
-    const S u1 = (b - c) * inv_a;
+    // The rule is symmetric in the two segments (same overlap). Clamping
+    // u0, u1 to [-1, 2] changes none of lo, hi's roles (only their order
+    // relative to 0 and 1 matters) and keeps them in a fixed-point range.
+    const S u0 = segment_ratio(S(-c), a, inv_a, tiny, cst<S>(-1), cst<S>(2));
+    const S u1 = segment_ratio(S(b - c), a, inv_a, tiny, cst<S>(-1), cst<S>(2));
     const S lo = max_of(zero, min_of(u0, u1));
     const S hi = min_of(one, max_of(u0, u1));
     s = clamp((lo + hi) * cst<S>(0.5), zero, one);
@@ -233,8 +300,8 @@ EIGEN_ALWAYS_INLINE void segment_pair_core(const Vector3<S>& d1, const Vector3<S
   // Optimal t for this s (projection of c1(s) onto segment 2), clamped; then
   // the optimal s for that t, clamped (Ericson §5.1.9). Done unconditionally:
   // for an unclamped t the recomputation reproduces s.
-  const S t = clamp((b * s + f) * inv_e, zero, one);
-  s = clamp((b * t - c) * inv_a, zero, one);
+  const S t = segment_ratio(S(b * s + f), e, inv_e, tiny, zero, one);
+  s = segment_ratio(S(b * t - c), a, inv_a, tiny, zero, one);
 
   o.s = s;
   o.t = t;
@@ -243,6 +310,35 @@ EIGEN_ALWAYS_INLINE void segment_pair_core(const Vector3<S>& d1, const Vector3<S
   // of the pair from the origin.
   o.v = t * d2 - s * d1 - r;
   o.dist2 = o.v.squaredNorm();
+}
+
+/// The differences of a segment pair as a prescaling core sees them
+/// (SsvLimits<S>::absolute_resolution): multiplied by up = 2^k, with their squared
+/// norms recomputed at the scaled size; `down` = 2^-k maps a core length
+/// back to input units.
+template <class S>
+struct ScaledPair {
+  Vector3<S> d1, d2, r;
+  S a, e, scale2, down;
+};
+
+/// segment_pair_core on the pair scaled by SsvLimits<S>::core_scale (only
+/// instantiated for scalars with absolute_resolution). o.s, o.t and the directions of
+/// o.v, o.n are scale-free; o.v, o.n, o.dist2 are in the units of k.
+template <class S>
+EIGEN_ALWAYS_INLINE void scaled_segment_pair_core(const Vector3<S>& d1, const Vector3<S>& d2,
+                                                  const Vector3<S>& r, const S& scale2,
+                                                  ScaledPair<S>& k,
+                                                  SegmentPairClosest<S>& o) noexcept {
+  S up;
+  SsvLimits<S>::core_scale(scale2, up, k.down);
+  k.d1 = d1 * up;
+  k.d2 = d2 * up;
+  k.r = r * up;
+  k.a = k.d1.squaredNorm();
+  k.e = k.d2.squaredNorm();
+  k.scale2 = k.a + k.e + k.r.squaredNorm();
+  segment_pair_core(k.d1, k.d2, k.r, k.a, k.e, k.scale2, o);
 }
 
 /// out = v / |v| with a pre-scaling that avoids overflow/underflow of |v|^2.
@@ -346,7 +442,9 @@ inline S max_abs(const Vector3<S>& v) noexcept {
 }
 
 /// Shared tail of every query: distance, witness points and normal from a
-/// core result. `k` scales the core back (1 on the fast path).
+/// core result, in the units of the core (callers that scaled the core scale
+/// the distance back and recompute the points: segment_pair_cold,
+/// segment_pair_query with SsvLimits::absolute_resolution).
 template <class S>
 EIGEN_ALWAYS_INLINE void finish_segment_pair(const SegmentPairClosest<S>& o, const Vector3<S>& p1,
                                 const Vector3<S>& d1, const Vector3<S>& p2,
@@ -354,7 +452,12 @@ EIGEN_ALWAYS_INLINE void finish_segment_pair(const SegmentPairClosest<S>& o, con
                                 const S& scale2, const S& r1, const S& r2,
                                 Proximity<S>& out) noexcept {
   using std::sqrt;
-  const S dist = sqrt(o.dist2);  // the one square root of the query
+  S dist;  // the one square root of the query
+  if constexpr (SsvLimits<S>::absolute_resolution) {
+    dist = SsvLimits<S>::norm(o.v);
+  } else {
+    dist = sqrt(o.dist2);
+  }
   if (SsvLimits<S>::noise2() * scale2 < o.dist2) {
     out.normal = o.v * (cst<S>(1) / dist);
   } else {
@@ -430,8 +533,20 @@ EIGEN_ALWAYS_INLINE void segment_pair_query(const Vector3<S>& p1, const Vector3<
     return;
   }
   SegmentPairClosest<S> o;
-  segment_pair_core(d1, d2, r, a, e, scale2, o);
-  finish_segment_pair(o, p1, d1, p2, d2, a, e, scale2, r1, r2, out);
+  if constexpr (SsvLimits<S>::absolute_resolution) {
+    // Core and normal at the scaled size (radii applied after scaling back,
+    // witness points from the input: the pattern of segment_pair_cold).
+    ScaledPair<S> k;
+    scaled_segment_pair_core(d1, d2, r, scale2, k, o);
+    finish_segment_pair(o, p1, k.d1, p2, k.d2, k.a, k.e, k.scale2, cst<S>(0), cst<S>(0), out);
+    out.point_a = p1 + o.s * d1;
+    out.point_b = p2 + o.t * d2;
+    out.distance = out.distance * k.down - r1 - r2;
+    out.status = radius_status(r1, r2);
+  } else {
+    segment_pair_core(d1, d2, r, a, e, scale2, o);
+    finish_segment_pair(o, p1, d1, p2, d2, a, e, scale2, r1, r2, out);
+  }
 }
 
 /// Raw result of the point-segment core.
@@ -450,7 +565,7 @@ template <class S>
 EIGEN_ALWAYS_INLINE void point_segment_core(const Vector3<S>& w, const Vector3<S>& d, const S& dd,
                                const S& scale2, PointSegmentClosest<S>& o) noexcept {
   const S zero = cst<S>(0);
-  o.t = SsvLimits<S>::point2() * scale2 < dd ? clamp(w.dot(d) / dd, zero, cst<S>(1)) : zero;
+  o.t = SsvLimits<S>::point2() * scale2 < dd ? clamped_ratio(S(w.dot(d)), dd, zero, cst<S>(1)) : zero;
   o.v = o.t * d - w;
   o.dist2 = o.v.squaredNorm();
 }
@@ -478,13 +593,32 @@ inline void point_segment_query(const Vector3<S>& x, const S& rx, const Vector3<
     return;
   }
   PointSegmentClosest<S> o;
-  point_segment_core(w, d, dd, scale2, o);
-  const S dist = sqrt(o.dist2);
-  // Normal from the sphere centre towards the segment, or the contact
-  // fallback when the core distance is rounding noise.
-  const Vector3<S> n = SsvLimits<S>::noise2() * scale2 < o.dist2
-                           ? Vector3<S>(o.v * (cst<S>(1) / dist))
-                           : Vector3<S>(capsule_first ? -any_perpendicular(d) : any_perpendicular(d));
+  Vector3<S> n;
+  S dist;
+  if constexpr (SsvLimits<S>::absolute_resolution) {
+    // The core at the scaled size (see SsvLimits::absolute_resolution); o.v and
+    // o.dist2 are then in scaled units, o.t is scale-free.
+    S up, down;
+    SsvLimits<S>::core_scale(scale2, up, down);
+    const Vector3<S> kd = d * up;
+    const Vector3<S> kw = w * up;
+    const S kdd = kd.squaredNorm();
+    const S kscale2 = kdd + kw.squaredNorm();
+    point_segment_core(kw, kd, kdd, kscale2, o);
+    const S kdist = SsvLimits<S>::norm(o.v);
+    n = SsvLimits<S>::noise2() * kscale2 < o.dist2
+            ? Vector3<S>(o.v * (cst<S>(1) / kdist))
+            : Vector3<S>(capsule_first ? -any_perpendicular(kd) : any_perpendicular(kd));
+    dist = kdist * down;
+  } else {
+    point_segment_core(w, d, dd, scale2, o);
+    dist = sqrt(o.dist2);
+    // Normal from the sphere centre towards the segment, or the contact
+    // fallback when the core distance is rounding noise.
+    n = SsvLimits<S>::noise2() * scale2 < o.dist2
+            ? Vector3<S>(o.v * (cst<S>(1) / dist))
+            : Vector3<S>(capsule_first ? -any_perpendicular(d) : any_perpendicular(d));
+  }
   const Vector3<S> c = a + o.t * d;
   if (capsule_first) {
     out.normal = -n;
@@ -537,7 +671,12 @@ inline Status closest_points_segment_segment(const Vector3<S>& p1, const Vector3
     return pr.status;
   }
   detail::SegmentPairClosest<S> o;
-  detail::segment_pair_core(d1, d2, r, a, e, scale2, o);
+  if constexpr (SsvLimits<S>::absolute_resolution) {
+    detail::ScaledPair<S> k;
+    detail::scaled_segment_pair_core(d1, d2, r, scale2, k, o);
+  } else {
+    detail::segment_pair_core(d1, d2, r, a, e, scale2, o);
+  }
   s = o.s;
   t = o.t;
   c1 = p1 + o.s * d1;
@@ -566,7 +705,16 @@ inline Status closest_point_on_segment(const Vector3<S>& x, const Vector3<S>& a,
     return pr.status;
   }
   detail::PointSegmentClosest<S> o;
-  detail::point_segment_core(w, d, dd, scale2, o);
+  if constexpr (SsvLimits<S>::absolute_resolution) {
+    S up, down;
+    SsvLimits<S>::core_scale(scale2, up, down);
+    const Vector3<S> kd = d * up;
+    const Vector3<S> kw = w * up;
+    const S kdd = kd.squaredNorm();
+    detail::point_segment_core(kw, kd, kdd, S(kdd + kw.squaredNorm()), o);
+  } else {
+    detail::point_segment_core(w, d, dd, scale2, o);
+  }
   t = o.t;
   c = a + o.t * d;
   return Status::ok;
@@ -584,7 +732,12 @@ inline Proximity<S> proximity(const Sphere<S>& s1, const Sphere<S>& s2) noexcept
   if (SsvLimits<S>::lower() <= guard && guard <= SsvLimits<S>::upper()) {
     // v is a single correctly rounded difference: its direction is accurate
     // for any v != 0, so no noise threshold is needed here.
-    const S dist = sqrt(d2);
+    S dist;
+    if constexpr (SsvLimits<S>::absolute_resolution) {
+      dist = SsvLimits<S>::norm(v);  // keeps the digits d2 lost
+    } else {
+      dist = sqrt(d2);
+    }
     out.normal = v * (cst<S>(1) / dist);
     out.point_a = s1.center;
     out.point_b = s2.center;
