@@ -63,7 +63,12 @@ Matrix3<S> so3_exp(const Vector3<S>& w) {
   const S th2 = w.squaredNorm();
   const Matrix3<S> K = skew(w);
   S a, b;  // sin(th)/th, (1 − cos th)/th²
-  if (th2 < cst<S>(1e-8)) {
+  // Series while its truncation error (th⁴/120) is below the working
+  // precision, i.e. th² < sqrt(eps) (≈1.5e-8 in double, 3.5e-4 in float,
+  // 1e-3 in Q12_20). A fixed literal (1e-8) would be 0 in a fixed-point
+  // format, and the closed form would then divide 0 by 0 at w = 0; in float
+  // it would evaluate (1 − cos th)/th² with ~10 % cancellation error.
+  if (th2 * th2 < Eigen::NumTraits<S>::epsilon()) {
     a = S(1) - th2 / cst<S>(6);
     b = cst<S>(0.5) - th2 / cst<S>(24);
   } else {
