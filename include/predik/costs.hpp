@@ -56,8 +56,11 @@ struct NoCost {
 template <class S, int N>
 struct JointLimitCost {
   using JointVector = Eigen::Matrix<S, N, 1>;
-  JointVector lower_threshold = JointVector::Constant(cst<S>(-1e30));  ///< q̄_m
-  JointVector upper_threshold = JointVector::Constant(cst<S>(1e30));   ///< q̄_M
+  // Default: no threshold. lowest()/highest() rather than a literal such as
+  // ±1e30, which a fixed-point scalar cannot represent (it would saturate and
+  // raise its overflow flag on every construction).
+  JointVector lower_threshold = JointVector::Constant(Eigen::NumTraits<S>::lowest());   ///< q̄_m
+  JointVector upper_threshold = JointVector::Constant(Eigen::NumTraits<S>::highest());  ///< q̄_M
   JointVector inv_lower_span2 = JointVector::Zero();  ///< 1/(q_m − q̄_m)²
   JointVector inv_upper_span2 = JointVector::Zero();  ///< 1/(q_M − q̄_M)²
   S weight = S(1);
