@@ -112,7 +112,7 @@ ScOcp<Sc> make_ocp(const Sc& sc, double c_a) {
   ocp.cost = sc.cost;
   ocp.params.h = sc.h;
   ocp.params.c_v = 1;
-  ocp.params.c_a = c_a;
+  ocp.params.c_a = static_cast<typename Sc::Scalar>(c_a);
   ocp.params.ik = sc.params;
   return ocp;
 }
@@ -144,7 +144,7 @@ RunFigures run_mpc(const Sc& sc, double c_a, int iterations_per_cycle) {
   Recorder<Sc> rec{sc};
   RunFigures f;
   for (int k = 0; k < sc.steps; ++k) {
-    const S t = sc.h * k;
+    const S t = sc.h * static_cast<S>(k);
     const auto out = mpc.step(q, u, t);
     if (is_error(out.status)) {
       rec.fig.ok = false;
@@ -415,4 +415,35 @@ TEST_CASE("acceleration-level MPC: crops9_self_collision, horizons 0.15 s, 0.5 s
   report("crops9 MPC acc 2 s, 5 it/cycle", a200x5);
   report("crops9 MPC vel 2 s, 5 it/cycle", run_mpc<200, Level::velocity>(sc, 0.0, 5));
   CHECK(a200x5.min_distance > 0.0);
+}
+
+TEST_CASE("float instantiation runs both scenarios (acceleration-level MPC)") {
+  // Stated tolerance, crops9 (2 s horizon, one CG iteration per cycle):
+  // float vs double closed-loop cost and peak pseudoenergy within 1 %, min
+  // distance within 1 mm, tracking below 1 mm. planar4 (0.5 s horizon): the
+  // float run is collision-free and tracks to 1 mm, but its cost is not yet
+  // close to double's (about 45 % higher): the per-iteration decrease there
+  // is near float resolution of Φ and many cycles' line searches find no
+  // decrease. Reported, asserted only for safety and tracking (open item).
+  auto compare = [](const RunFigures& d, const RunFigures& f, const std::string& name) {
+    report(name + " double", d);
+    report(name + " float", f);
+    CHECK(f.ok);
+    CHECK(f.min_distance > 0.0);
+    CHECK(f.max_position_error <= 1e-3);
+  };
+  static const Planar4Obstacle<double> pd;
+  static const Planar4Obstacle<float> pf;
+  REQUIRE(pf.status == Status::ok);
+  compare(run_mpc<50, Level::acceleration>(pd, 0.01, 1), run_mpc<50, Level::acceleration>(pf, 0.01, 1),
+          "planar4 MPC acc 0.5 s");
+  static const Crops9SelfCollision<double> cd;
+  static const Crops9SelfCollision<float> cf;
+  REQUIRE(cf.status == Status::ok);
+  const RunFigures d = run_mpc<200, Level::acceleration>(cd, 0.01, 1);
+  const RunFigures f = run_mpc<200, Level::acceleration>(cf, 0.01, 1);
+  compare(d, f, "crops9 MPC acc 2 s");
+  CHECK(std::abs(f.cost - d.cost) <= 0.01 * d.cost);
+  CHECK(std::abs(f.peak_energy - d.peak_energy) <= 0.01 * d.peak_energy);
+  CHECK(std::abs(f.min_distance - d.min_distance) <= 1e-3);
 }
