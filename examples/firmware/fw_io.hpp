@@ -10,7 +10,10 @@
 // with exactly this difference. Lines are machine-readable; tools/footprint
 // and tests/test_firmware_host_equivalence.cpp parse them:
 //
-//   setpoint <cycle> <q_0> ... <q_n-1>     IEEE-754 bit patterns, 8 hex digits
+//   setpoint <cycle> <q_0> ... <q_n-1> cg=<iterations>/<rollouts>
+//                                          q: IEEE-754 bit patterns, 8 hex
+//                                          digits; the cycle's CG iterations
+//                                          and rollouts (its decisions)
 //   measure <label> <intervals>            the next <intervals> marker
 //                                          intervals (tools/qemu_insn_plugin)
 //                                          belong to <label>
@@ -26,7 +29,7 @@
 namespace predik_fw {
 
 void out_text(const char* text);
-void out_setpoint(int cycle, const float* q, int n);
+void out_setpoint(int cycle, const float* q, int n, int iterations, int rollouts);
 void out_measure(const char* label, int intervals);
 
 // summary <program> key=value ... : begin, any number of fields, end.

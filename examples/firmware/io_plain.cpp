@@ -96,7 +96,7 @@ void out_text(const char* text) {
   line.flush();
 }
 
-void out_setpoint(int cycle, const float* q, int n) {
+void out_setpoint(int cycle, const float* q, int n, int iterations, int rollouts) {
   line.put("setpoint ");
   line.put_signed(cycle);
   for (int i = 0; i < n; ++i) {
@@ -105,6 +105,10 @@ void out_setpoint(int cycle, const float* q, int n) {
     line.put(' ');
     line.put_hex32(bits);
   }
+  line.put(" cg=");
+  line.put_signed(iterations);
+  line.put('/');
+  line.put_signed(rollouts);
   line.put('\n');
 }
 

@@ -16,14 +16,14 @@ namespace predik_fw {
 
 void out_text(const char* text) { std::fputs(text, stdout); }
 
-void out_setpoint(int cycle, const float* q, int n) {
+void out_setpoint(int cycle, const float* q, int n, int iterations, int rollouts) {
   std::printf("setpoint %d", cycle);
   for (int i = 0; i < n; ++i) {
     std::uint32_t bits = 0;
     std::memcpy(&bits, &q[i], sizeof bits);
     std::printf(" %08lx", static_cast<unsigned long>(bits));
   }
-  std::printf("\n");
+  std::printf(" cg=%d/%d\n", iterations, rollouts);
 }
 
 void out_measure(const char* label, int intervals) { std::printf("measure %s %d\n", label, intervals); }

@@ -92,7 +92,7 @@ int main(int argc, char** argv) {
     worst_error = predik::max_of(worst_error, data.error.norm());
     min_distance = predik::min_of(min_distance, cdata.min_distance);
     max_speed = predik::max_of(max_speed, speed);
-    if (!quiet) out_setpoint(k, q_next.data(), dof);
+    if (!quiet) out_setpoint(k, q_next.data(), dof, 0, 0);
     q = q_next;
   }
 

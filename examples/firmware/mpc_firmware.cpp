@@ -169,7 +169,7 @@ int main(int argc, char** argv) {
   const LoopResult r = run_loop<kHorizon>(
       sc, mpc, params, hooks,
       [quiet](const CycleRecord& rec) {
-        if (!quiet) out_setpoint(rec.cycle, rec.q.data(), dof);
+        if (!quiet) out_setpoint(rec.cycle, rec.q.data(), dof, rec.iterations, rec.rollouts);
       },
       horizon);
 
