@@ -36,9 +36,10 @@ set(_defs EIGEN_NO_MALLOC "PREDIK_FW_TARGET=\"${PREDIK_TARGET_NAME}\"")
 # Extra flags for the solver translation units on bare metal. GCC's -O2 only
 # unrolls loops completely when that does not grow the code; allowing it for
 # small loops (-fpeel-loops with a bound on the peeled size) unrolls Eigen's
-# fixed-size 6×9 / 6×6 kernels: −20 % instructions per horizon node for
-# +2 KB of text at N = 50 (measured with GCC 12.2: README "On the target").
-# -O3 would save −33 % but costs +18 KB. Set to "" for plain -O2.
+# fixed-size 6×9 / 6×6 kernels: −12 % instructions per CG iteration (−20 %
+# in kinematics + pseudoinverse) for +2 KB of text at N = 50 (GCC 12.2,
+# README "On the target"). -O3 would save −33 % but costs +18 KB, over the
+# 48 KiB budget. Set to "" for plain -O2.
 if(PREDIK_TARGET_BARE_METAL)
   set(_hot_default "-fpeel-loops;--param=max-completely-peeled-insns=85")
 else()
