@@ -26,6 +26,19 @@ function(predik_firmware_equivalence test_target)
     set(_why "arm-none-eabi-g++ not found")
   elseif(NOT PREDIK_QEMU_SYSTEM_ARM)
     set(_why "qemu-system-arm not found")
+  else()
+    # The compiler alone is not enough: newlib-nano and its libstdc++ must be
+    # installed too (Debian: libnewlib-arm-none-eabi,
+    # libstdc++-arm-none-eabi-newlib), else the nested build would fail the
+    # host build. -print-file-name echoes the bare name when it finds nothing.
+    foreach(_file IN ITEMS nano.specs libstdc++_nano.a)
+      execute_process(COMMAND "${PREDIK_ARM_NONE_EABI_GXX}" -mcpu=cortex-m4 -mthumb -mfloat-abi=hard
+                              -mfpu=fpv4-sp-d16 "-print-file-name=${_file}"
+                      OUTPUT_VARIABLE _path OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+      if(NOT IS_ABSOLUTE "${_path}" AND _why STREQUAL "")
+        set(_why "${_file} of the arm-none-eabi toolchain not found (newlib / libstdc++ for newlib missing)")
+      endif()
+    endforeach()
   endif()
   if(_why)
     message(STATUS "predik: host-vs-target firmware comparison skipped (${_why})")
