@@ -315,55 +315,42 @@ TEST_CASE("CG needs at most a third of steepest descent's iterations (paper Fig.
   CHECK(3 * ipr <= isd);
 }
 
-TEST_CASE("global solve beats the local baseline: planar4_obstacle (paper Fig. 2, 3)") {
-  static const Planar4Obstacle<double> sc;
+/// Whole-trajectory optimum (velocity level, from the min-norm start) against
+/// the min-norm and local baselines (paper Fig. 2, 3): lower cost than both,
+/// at most half the local peak pseudoenergy, no collision, tracking.
+template <int Steps, class Sc>
+void check_global(const Sc& sc, const std::string& name, int max_iterations) {
   const RunFigures mn = run_local(sc, 0.0);
   const RunFigures lo = run_local(sc, 1.0);
-  static ScWorkspace<Planar4Obstacle<double>, 400, Level::velocity> ws;
+  static ScWorkspace<Sc, Steps, Level::velocity> ws;
   for (auto& x : ws.input) x.setZero();
   CgState<double> st;
   CgOptions<double> opt;
-  opt.max_iterations = 200;
+  opt.max_iterations = max_iterations;
   opt.relative_tolerance = 1e-9;
-  const auto r = global_solve(make_ocp(sc, 0.0), ws, sc.q0, Planar4Obstacle<double>::JointVector::Zero(), 0.0,
-                              opt, st);
+  const auto r = global_solve(make_ocp(sc, 0.0), ws, sc.q0, Sc::JointVector::Zero(), 0.0, opt, st);
   REQUIRE(!is_error(r.status));
   RunFigures gl = figures_of(sc, ws);
   gl.iterations = r.iterations;
-  report("planar4 min-norm", mn);
-  report("planar4 local", lo);
-  report("planar4 global", gl);
+  report(name + " min-norm", mn);
+  report(name + " local", lo);
+  report(name + " global", gl);
   CHECK(gl.cost < lo.cost);
   CHECK(gl.cost < mn.cost);
   CHECK(gl.peak_energy <= 0.5 * lo.peak_energy);
   CHECK(gl.min_distance > 0.0);
   CHECK(gl.max_position_error <= 1e-3);
+  if constexpr (Sc::Task::dim == 6) CHECK(gl.max_orientation_error <= 1e-2);
+}
+
+TEST_CASE("global solve beats the local baseline: planar4_obstacle (paper Fig. 2, 3)") {
+  static const Planar4Obstacle<double> sc;
+  check_global<400>(sc, "planar4", 200);
 }
 
 TEST_CASE("global solve beats the local baseline: crops9_self_collision") {
   static const Crops9SelfCollision<double> sc;
-  const RunFigures mn = run_local(sc, 0.0);
-  const RunFigures lo = run_local(sc, 1.0);
-  static ScWorkspace<Crops9SelfCollision<double>, 350, Level::velocity> ws;
-  for (auto& x : ws.input) x.setZero();
-  CgState<double> st;
-  CgOptions<double> opt;
-  opt.max_iterations = 300;
-  opt.relative_tolerance = 1e-9;
-  const auto r = global_solve(make_ocp(sc, 0.0), ws, sc.q0, Crops9SelfCollision<double>::JointVector::Zero(),
-                              0.0, opt, st);
-  REQUIRE(!is_error(r.status));
-  RunFigures gl = figures_of(sc, ws);
-  gl.iterations = r.iterations;
-  report("crops9 min-norm", mn);
-  report("crops9 local", lo);
-  report("crops9 global", gl);
-  CHECK(gl.cost < lo.cost);
-  CHECK(gl.cost < mn.cost);
-  CHECK(gl.peak_energy <= 0.5 * lo.peak_energy);
-  CHECK(gl.min_distance > 0.0);
-  CHECK(gl.max_position_error <= 1e-3);
-  CHECK(gl.max_orientation_error <= 1e-2);
+  check_global<350>(sc, "crops9", 300);
 }
 
 /// Horizon sweep of the acceleration-level MPC (one iteration per cycle, as
