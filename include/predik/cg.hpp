@@ -45,6 +45,14 @@ struct CgOptions {
   S growth = cst<S>(1.5);            ///< warm step = growth · previous accepted step
   int max_backtracks = 30;
   S initial_step = cst<S>(1);        ///< first trial: max|α d| = initial_step (no warm step yet)
+  /// Resolution of Φ, in units of ε·|Φ(0)| (ε = NumTraits<S>::epsilon()): a
+  /// rollout's cost carries rounding noise of a few ε·|Φ| (H nodes, each a
+  /// chain of products), so a trial whose predicted decrease −slope·α is
+  /// below  resolution·ε·|Φ(0)|  cannot be told from noise. The line search
+  /// starts no lower than that step and stops backtracking below it (see
+  /// line_search). Negligible in double; decisive in float, where the
+  /// per-cycle decrease of a warm-started MPC is often a few ulps of Φ.
+  S resolution = cst<S>(16);
 };
 
 /// What the solver keeps between calls (warm-started step size).
@@ -85,6 +93,15 @@ struct LineSearchResult {
 /// decrease of the two is taken. Without one, backtrack from the
 /// interpolated step. CG's conjugacy needs steps close to the line minimum;
 /// plain backtracking makes it degrade to steepest descent.
+///
+/// Resolution of Φ (CgOptions::resolution): steps whose predicted decrease
+/// −slope·α is below the noise floor δ = resolution·ε·|φ(0)| are never
+/// tried. The first trial is raised to α ≥ δ / (−slope) — a warm step from
+/// a cycle with a larger gradient would otherwise shrink below the
+/// resolution, every trial would return φ(α) = φ(0) to the last bit, and
+/// backtracking (which only shrinks α) could never recover — and the search
+/// gives up as soon as the next backtrack would fall below the floor,
+/// instead of spending the remaining rollouts on noise.
 template <class Problem, class S>
 LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope, S alpha,
                                 const CgOptions<S>& opt, int& rollouts) {
@@ -93,6 +110,9 @@ LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope,
     (void)a;
     return phi < phi0 && phi <= phi0 + opt.armijo * lin;
   };
+  const S noise = opt.resolution * Eigen::NumTraits<S>::epsilon() * (phi0 < S(0) ? S(-phi0) : phi0);
+  const S min_alpha = slope < S(0) ? S(noise / -slope) : S(0);
+  alpha = max_of(alpha, min_alpha);
   for (int b = 0; b <= opt.max_backtracks; ++b) {
     const auto r = problem.trial(alpha);
     ++rollouts;
@@ -115,6 +135,7 @@ LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope,
       }
     }
     alpha = ok ? min_of(next, S(alpha * opt.backtrack * cst<S>(1.6))) : alpha * opt.backtrack;
+    if (alpha < min_alpha) break;  // below the resolution of Φ: no decrease can be seen
   }
   return best;
 }
