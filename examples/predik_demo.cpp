@@ -17,10 +17,11 @@
 //   Fig. 4: the whole-trajectory acceleration-level problem on planar4
 //   (c_a = 0.01) solved by CG (Fletcher-Reeves, Polak-Ribiere+) and by
 //   steepest descent, cost per iteration;
-//   Fig. 5/6: velocity- vs acceleration-level MPC on planar4 at 0.5 s with 5
-//   iterations per cycle (where the velocity level shows the paper's jumps;
-//   at 1 iteration per cycle both are smooth), with the plan of every 10th
-//   cycle.
+//   Fig. 5/6: velocity- vs acceleration-level MPC on planar4 at 2 s with 5
+//   iterations per cycle (the plan is converged every cycle), with the plan
+//   of every 10th cycle: the velocity level starts with a velocity step
+//   from rest (the paper's "nonzero initial joint velocities"), the
+//   acceleration level ramps from the measured u = 0.
 // All CSVs, the summary lines (summaries.txt) and the pictures go to
 // predik_out/ in the current directory (--out DIR to change). The pictures
 // come from tools/plot_figures.py, called with python3 when matplotlib is
@@ -207,11 +208,11 @@ int main(int argc, char** argv) {
     (void)demo.run(planar4, planar4_name, p4_scene, global_config(predik::Level::acceleration, m, 400, 1e-12),
                    std::string(planar4_name) + "_global-acceleration_" + cg_name(m));
 
-  // Fig. 5/6: velocity vs acceleration level, 0.5 s horizon, 5 iterations per cycle.
+  // Fig. 5/6: velocity vs acceleration level, 2 s horizon, 5 iterations per cycle.
   for (Method m : {Method::mpc_velocity, Method::mpc_acceleration}) {
-    RunConfig c = mpc_config(m, 50, 5);
+    RunConfig c = mpc_config(m, 200, 5);
     c.plans_every = 10;
-    (void)demo.run(planar4, planar4_name, p4_scene, c, default_stem(planar4_name, m, 0.5) + "_5it");
+    (void)demo.run(planar4, planar4_name, p4_scene, c, default_stem(planar4_name, m, 2.0) + "_5it");
   }
 
   // --- files --------------------------------------------------------------------------

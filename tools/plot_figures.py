@@ -14,8 +14,8 @@ missing is skipped with a note):
           (+ *_summary.txt: obstacle and line from its `scene` line)
   Fig. 3  planar4_obstacle_{local,global,mpc-acceleration_2s}.csv
   Fig. 4  planar4_obstacle_global-acceleration_{fr,pr,sd}_cg.csv
-  Fig. 5  planar4_obstacle_mpc-velocity_0.5s_5it{,_plans}.csv, ..._local.csv
-  Fig. 6  planar4_obstacle_mpc-acceleration_0.5s_5it{,_plans}.csv, ..._local.csv
+  Fig. 5  planar4_obstacle_mpc-velocity_2s_5it{,_plans}.csv, ..._local.csv
+  Fig. 6  planar4_obstacle_mpc-acceleration_2s_5it{,_plans}.csv, ..._local.csv
   Fig. 7  crops9_self_collision_{min-norm,local,mpc-acceleration_0.15s,mpc-acceleration_2s}.csv
 Each CSV has one row per time step: t, q_0..q_{n-1}, qd_0..qd_{n-1}, x_err,
 e_ps, d_min, ori_err, c_q.
@@ -245,10 +245,13 @@ class Figures:
                             label="single MPC solutions" if first else None)
                     first = False
                     start = i
+        # The robot is at rest before t = 0: each applied trajectory starts
+        # from q̇ = 0, so a velocity step at the first cycle shows as such.
         lo = load_csv(self.path(local))
-        ax.plot(lo["t"], lo["qd_1"], color=BLACK, lw=1.4, label="local inverse kinematics")
+        ax.plot([lo["t"][0]] + list(lo["t"]), [0.0] + list(lo["qd_1"]), color=BLACK, lw=1.4,
+                label="local inverse kinematics")
         d = load_csv(self.path(run))
-        ax.plot(d["t"], d["qd_1"], color=colour, lw=1.8, label=label)
+        ax.plot([d["t"][0]] + list(d["t"]), [0.0] + list(d["qd_1"]), color=colour, lw=1.8, label=label)
         ax.set_xlabel("t [s]")
         ax.set_ylabel(r"$\dot q_2$ [rad/s]")
         ax.set_title(title, fontsize=10)
@@ -258,14 +261,14 @@ class Figures:
         self.save(fig, out_name)
 
     def fig5(self):
-        self.qdot2_figure("Fig. 5", "mpc-velocity_0.5s_5it", "MPC, velocity level", BLUE,
-                          "Fig. 5: nonsmooth $\\dot q_2(t)$ of MPC on the velocity level "
-                          "(0.5 s horizon, 5 CG iterations per cycle)", "fig5_qdot2_velocity_level.png")
+        self.qdot2_figure("Fig. 5", "mpc-velocity_2s_5it", "MPC, velocity level", BLUE,
+                          "Fig. 5: $\\dot q_2(t)$ of MPC on the velocity level: a step from rest at t = 0 "
+                          "(2 s horizon, 5 CG iterations per cycle)", "fig5_qdot2_velocity_level.png")
 
     def fig6(self):
-        self.qdot2_figure("Fig. 6", "mpc-acceleration_0.5s_5it", "MPC, acceleration level", GREEN,
+        self.qdot2_figure("Fig. 6", "mpc-acceleration_2s_5it", "MPC, acceleration level", GREEN,
                           "Fig. 6: smooth $\\dot q_2(t)$ of MPC on the acceleration level "
-                          "(0.5 s horizon, 5 CG iterations per cycle)", "fig6_qdot2_acceleration_level.png")
+                          "(2 s horizon, 5 CG iterations per cycle)", "fig6_qdot2_acceleration_level.png")
 
 
 def main():

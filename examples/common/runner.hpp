@@ -126,7 +126,8 @@ struct RunResult {
   double min_dist = 1e300;
   double max_track_err = 0.0;
   double max_ori_err = 0.0;
-  double max_qdd = 0.0;
+  double max_qdd = 0.0;     ///< max over joints of |q̈|, finite differences of q̇ from rest
+  double max_qdd_j2 = 0.0;  ///< the same for joint 2 (q̇_2 of paper Fig. 5/6)
   long iterations = 0;
   int limit_steps = 0;    ///< steps with q outside the joint limits
   int failed_cycles = 0;  ///< MPC cycles / steps that returned an error status
@@ -217,9 +218,13 @@ class Recorder {
     res_.min_dist = std::min(res_.min_dist, d);
     res_.max_track_err = std::max(res_.max_track_err, x_err);
     res_.max_ori_err = std::max(res_.max_ori_err, ori_err);
-    if (have_prev_) res_.max_qdd = std::max(res_.max_qdd, ((qd - prev_qd_) / sc_.h).cwiseAbs().maxCoeff());
+    // Both scenarios start at rest: the first q̇ is differenced against 0,
+    // so a method that commands a non-zero initial joint velocity (the
+    // velocity-level MPC, paper §II-D) has that step in its peak |q̈|.
+    const JV qdd = ((qd - prev_qd_) / sc_.h).cwiseAbs();
+    res_.max_qdd = std::max(res_.max_qdd, qdd.maxCoeff());
+    if (n > 1) res_.max_qdd_j2 = std::max(res_.max_qdd_j2, qdd(1));
     prev_qd_ = qd;
-    have_prev_ = true;
   }
 
   void finish() {
@@ -232,8 +237,7 @@ class Recorder {
  private:
   const Sc& sc_;
   RunResult& res_;
-  JV prev_qd_ = JV::Zero();
-  bool have_prev_ = false;
+  JV prev_qd_ = JV::Zero();  ///< at rest before t = 0
   double energy_sum_ = 0.0;
 };
 
@@ -453,10 +457,11 @@ inline std::string summary_line(const RunResult& r) {
   std::snprintf(buf, sizeof buf,
                 "summary method=%s horizon=%.6g cost=%.6g peak_eps=%.6g mean_eps=%.6g min_dist=%.6g "
                 "max_track_err=%.6g max_qdd=%.6g iters=%ld solve_us_median=%.6g solve_us_max=%.6g "
-                "scenario=%s max_ori_err=%.6g h=%.6g steps=%d limit_steps=%d failed_cycles=%d status=%s",
+                "scenario=%s max_ori_err=%.6g h=%.6g steps=%d limit_steps=%d failed_cycles=%d status=%s "
+                "max_qdd_j2=%.6g",
                 method_name(r.method), r.horizon, r.cost, r.peak_eps, r.mean_eps, r.min_dist, r.max_track_err,
                 r.max_qdd, r.iterations, r.solve_us_median, r.solve_us_max, r.scenario.c_str(), r.max_ori_err,
-                r.h, r.steps, r.limit_steps, r.failed_cycles, predik::to_string(r.status));
+                r.h, r.steps, r.limit_steps, r.failed_cycles, predik::to_string(r.status), r.max_qdd_j2);
   return buf;
 }
 

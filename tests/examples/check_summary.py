@@ -230,11 +230,14 @@ def cmd_demo(program, outdir):
         best = min(min(t) for t in traces.values())
         reach = {m: next((j for j, c in enumerate(t) if c <= best * (1 + 1e-3)), 10 ** 6) for m, t in traces.items()}
         check(3 * reach["fr"] <= reach["sd"], "Fig. 4: CG %d vs steepest descent %d iterations" % (reach["fr"], reach["sd"]))
-        # Fig. 5/6: the velocity level jumps, the acceleration level is smooth.
-        v, a = runs[p4 + "mpc-velocity_0.5s_5it.csv"], runs[p4 + "mpc-acceleration_0.5s_5it.csv"]
-        check(v["max_qdd"] >= 5 * a["max_qdd"], "Fig. 5/6: max |qdd| velocity %g vs acceleration %g"
+        # Fig. 5/6 (q̇_2, the joint the paper plots): the velocity level starts
+        # with a velocity step from rest, the acceleration level ramps.
+        v, a = runs[p4 + "mpc-velocity_2s_5it.csv"], runs[p4 + "mpc-acceleration_2s_5it.csv"]
+        check(v["max_qdd_j2"] >= 5 * a["max_qdd_j2"], "Fig. 5/6: max |qdd_2| velocity %g vs acceleration %g"
+              % (v["max_qdd_j2"], a["max_qdd_j2"]))
+        check(v["max_qdd"] >= a["max_qdd"], "Fig. 5/6: max |qdd| velocity %g vs acceleration %g"
               % (v["max_qdd"], a["max_qdd"]))
-        check(os.path.isfile(os.path.join(outdir, p4 + "mpc-velocity_0.5s_5it_plans.csv")), "Fig. 5 plans missing")
+        check(os.path.isfile(os.path.join(outdir, p4 + "mpc-velocity_2s_5it_plans.csv")), "Fig. 5 plans missing")
     except KeyError as e:
         check(False, "predik_demo: run %s missing from summaries.txt" % e)
 
