@@ -54,20 +54,43 @@ constexpr std::array<int, crops9_dof> crops9_axes{{2, 2, 1, 1, 2, 1, 2, 1, 2}};
 constexpr std::array<double, crops9_dof> crops9_lower{{0.0, -2.8, -2.0, -2.0, -2.8, -2.0, -2.8, -2.0, -2.8}};
 constexpr std::array<double, crops9_dof> crops9_upper{{0.6, 2.8, 2.0, 2.0, 2.8, 2.0, 2.8, 2.0, 2.8}};
 
+namespace detail {
+/// A table of the double constants above in S, for `static constexpr`
+/// copies inside the model builders: the conversions then happen at compile
+/// time. In a loop over the double tables they happen at run time (the
+/// compiler does not fold them), and a fixed-point model built on an
+/// FPU-less core would link the soft-double library just to round them
+/// (float: one double-to-float routine). Same values as cst<S> at run time.
+template <class S, std::size_t N>
+constexpr std::array<S, N> crops9_table(const std::array<double, N>& a) {
+  std::array<S, N> r{};
+  for (std::size_t i = 0; i < N; ++i) r[i] = cst<S>(a[i]);
+  return r;
+}
+template <class S, std::size_t N>
+constexpr std::array<std::array<S, 3>, N> crops9_table(const std::array<std::array<double, 3>, N>& a) {
+  std::array<std::array<S, 3>, N> r{};
+  for (std::size_t i = 0; i < N; ++i) r[i] = crops9_table<S>(a[i]);
+  return r;
+}
+}  // namespace detail
+
 template <class S>
 ChainModel<S, crops9_dof> crops9_model() {
+  static constexpr auto offsets = detail::crops9_table<S>(crops9_offsets);
+  static constexpr auto lower = detail::crops9_table<S>(crops9_lower);
+  static constexpr auto upper = detail::crops9_table<S>(crops9_upper);
   ChainModel<S, crops9_dof> m;
   auto offset = [](std::size_t k) {
-    return Transform<S>::translation(cst<S>(crops9_offsets[k][0]), cst<S>(crops9_offsets[k][1]),
-                                     cst<S>(crops9_offsets[k][2]));
+    return Transform<S>::translation(offsets[k][0], offsets[k][1], offsets[k][2]);
   };
   for (std::size_t k = 0; k < crops9_dof; ++k) {
     const Transform<S> origin = k == 0 ? Transform<S>::identity() : offset(k - 1);
     const Vector3<S> axis = Vector3<S>::Unit(crops9_axes[k]);
     m.joints[k] = k == 0 ? Joint<S>::prismatic(origin, axis) : Joint<S>::revolute(origin, axis);
     const auto i = static_cast<Eigen::Index>(k);
-    m.lower(i) = cst<S>(crops9_lower[k]);
-    m.upper(i) = cst<S>(crops9_upper[k]);
+    m.lower(i) = lower[k];
+    m.upper(i) = upper[k];
   }
   m.tool = offset(crops9_dof - 1);
   return m;
@@ -161,12 +184,12 @@ using Crops9CollisionModel =
 
 template <class S>
 Crops9CollisionModel<S> crops9_collision_model() {
+  static constexpr auto offsets = detail::crops9_table<S>(crops9_offsets);  // compile time, as in crops9_model
+  static constexpr auto radii = detail::crops9_table<S>(crops9_link_radii);
   Crops9CollisionModel<S> m;
   for (std::size_t k = 0; k < static_cast<std::size_t>(crops9_dof); ++k) {
-    const Vector3<S> f(cst<S>(crops9_offsets[k][0]), cst<S>(crops9_offsets[k][1]),
-                       cst<S>(crops9_offsets[k][2]));
-    m.links[k] = LinkBody<S>::capsule(static_cast<int>(k), Vector3<S>::Zero(), f,
-                                      cst<S>(crops9_link_radii[k]));
+    const Vector3<S> f(offsets[k][0], offsets[k][1], offsets[k][2]);
+    m.links[k] = LinkBody<S>::capsule(static_cast<int>(k), Vector3<S>::Zero(), f, radii[k]);
   }
   m.obstacles[0] = ObstacleBody<S>::capsule(
       Vector3<S>(cst<S>(crops9_column_bottom[0]), cst<S>(crops9_column_bottom[1]),
