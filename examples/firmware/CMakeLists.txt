@@ -6,13 +6,20 @@
 #                         horizon capacity H (PREDIK_FIRMWARE_HORIZONS), in a
 #                         closed loop of simulated joints; cores with an FPU
 #                         and Linux boards
-#   local_ik[_printf]     local_ik_firmware.cpp: the local IK baseline only;
-#                         every core (the one program for M0+/M3)
+#   local_ik[_printf]     local_ik_firmware.cpp: the local IK baseline only,
+#                         in float; every core (soft float on M0+/M3)
+#   local_ik_fixed[_printf]  the same source with the fixed-point scalar
+#                         Q12_20 (PREDIK_FW_SCALAR_FIXED=1, fixed_point/);
+#                         FPU-less cores (M0+, M3); it also fails on a
+#                         raised overflow flag, and the CTest
+#                         local_ik_fixed.overflow_detected shows that check
+#                         firing
 #
 # `_printf` = semihosted newlib-nano printf (with float); without the suffix
 # = no C library I/O at all (bare metal only). The heavy translation unit is
 # compiled once per horizon into an object library that both variants link,
-# so they differ exactly by the I/O (fw_io.hpp).
+# so they differ exactly by the I/O (fw_io.hpp); local_ik and local_ik_fixed
+# differ exactly by the scalar.
 #
 # CTest (label firmware) runs each program through CMAKE_CROSSCOMPILING_EMULATOR
 # (tools/qemu-run, qemu-user); a non-zero exit status or a fault fails the
@@ -23,8 +30,9 @@ set(PREDIK_FIRMWARE_HORIZONS "15;50;200" CACHE STRING
   "Horizon capacities of the MPC firmware (one program pair per value)")
 option(PREDIK_FIRMWARE_LOCAL_IK "Build the local-IK firmware" ON)
 
-# The MPC runs in float: it needs an FPU on bare metal (the FPU-less cores
-# get the local IK only until the fixed-point scalar arrives).
+# The MPC runs in float: it needs an FPU on bare metal. The FPU-less cores
+# get the local IK only, in soft float and in fixed point (the MPC solver
+# does not support the fixed-point scalar, fixed_point/README.md).
 if(PREDIK_TARGET_BARE_METAL AND PREDIK_ARM_FPU STREQUAL "none")
   set(_mpc_horizons "")
 else()
@@ -85,14 +93,38 @@ foreach(H IN LISTS _mpc_horizons)
 endforeach()
 
 if(PREDIK_FIRMWARE_LOCAL_IK)
-  add_library(predik_fw_local_ik OBJECT local_ik_firmware.cpp)
-  target_link_libraries(predik_fw_local_ik PRIVATE predik_target_support predik::predik predik_warnings)
-  target_compile_definitions(predik_fw_local_ik PRIVATE ${_defs} "PREDIK_FW_CONFIG=\"local_ik\"")
-  target_compile_options(predik_fw_local_ik PRIVATE ${PREDIK_FIRMWARE_HOT_FLAGS})
-  predik_add_target_executable(local_ik_printf IO printf LIBRARIES predik_fw_local_ik)
-  _predik_firmware_test(local_ik_printf quiet)
-  if(PREDIK_TARGET_BARE_METAL)
-    predik_add_target_executable(local_ik IO plain LIBRARIES predik_fw_local_ik)
-    _predik_firmware_test(local_ik)
+  # One source, one set of flags, two scalars: float on every core; the
+  # fixed-point scalar Q12_20 on the FPU-less cores, where it replaces the
+  # soft-float library (tools/footprint compares the two builds).
+  set(_local_ik_programs local_ik)
+  if(PREDIK_TARGET_BARE_METAL AND PREDIK_ARM_FPU STREQUAL "none")
+    list(APPEND _local_ik_programs local_ik_fixed)
+  endif()
+  foreach(_prog IN LISTS _local_ik_programs)
+    set(_obj predik_fw_${_prog})
+    add_library(${_obj} OBJECT local_ik_firmware.cpp)
+    target_link_libraries(${_obj} PRIVATE predik_target_support predik::predik predik_warnings)
+    target_compile_definitions(${_obj} PRIVATE ${_defs} "PREDIK_FW_CONFIG=\"${_prog}\"")
+    if(_prog STREQUAL "local_ik_fixed")
+      target_compile_definitions(${_obj} PRIVATE PREDIK_FW_SCALAR_FIXED=1)
+    endif()
+    target_compile_options(${_obj} PRIVATE ${PREDIK_FIRMWARE_HOT_FLAGS})
+    predik_add_target_executable(${_prog}_printf IO printf LIBRARIES ${_obj})
+    _predik_firmware_test(${_prog}_printf quiet)
+    if(PREDIK_TARGET_BARE_METAL)
+      predik_add_target_executable(${_prog} IO plain LIBRARIES ${_obj})
+      _predik_firmware_test(${_prog})
+    endif()
+  endforeach()
+  if(TARGET local_ik_fixed)
+    # The overflow check must be able to fail: α = 4096 does not fit Q12_20
+    # (±2048), its conversion saturates and raises the flag, and the program
+    # has to stop after the first step with result=overflow (exit status 8;
+    # PASS_REGULAR_EXPRESSION makes CTest ignore the exit status).
+    add_test(NAME firmware.local_ik_fixed.overflow_detected COMMAND local_ik_fixed quiet alpha=4096)
+    set_tests_properties(firmware.local_ik_fixed.overflow_detected PROPERTIES
+      LABELS firmware TIMEOUT 900
+      PASS_REGULAR_EXPRESSION "result=overflow failed_cycle=0"
+      FAIL_REGULAR_EXPRESSION "fault [A-Za-z]+ ipsr=")
   endif()
 endif()

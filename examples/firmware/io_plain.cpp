@@ -76,6 +76,37 @@ class Line {
     put(e < 0 ? '-' : '+');
     put_unsigned(static_cast<unsigned long>(e < 0 ? -e : e), 2);
   }
+  // %.4e of raw · 2^-f, exact integer arithmetic (no float code: the
+  // fixed-point firmware would otherwise link the soft-float library for its
+  // summary line alone). num / den = |raw| / 2^f scaled by powers of ten
+  // into [10^4, 10^5), m = round(num / den), printed as m = d.dddd · 10^e.
+  // |raw| < 2^31 and f ≤ 31 keep num < 10^5 · 2^31 < 2^48 and den < 2^35.
+  void put_sci_fixed(long raw, int f) {
+    std::uint64_t num = raw < 0 ? 0u - static_cast<std::uint64_t>(raw) : static_cast<std::uint64_t>(raw);
+    if (raw < 0) put('-');
+    if (num == 0u) return put("0.0000e+00");
+    std::uint64_t den = std::uint64_t{1} << f;
+    int e = 4;  // value = (num / den) · 10^(e - 4)
+    while (num < 10000u * den) {
+      num *= 10u;
+      --e;
+    }
+    while (num >= 100000u * den) {
+      den *= 10u;
+      ++e;
+    }
+    std::uint64_t m = (num + den / 2u) / den;
+    if (m >= 100000u) {  // rounded up to 10^5
+      m /= 10u;
+      ++e;
+    }
+    put_unsigned(static_cast<unsigned long>(m / 10000u));
+    put('.');
+    put_unsigned(static_cast<unsigned long>(m % 10000u), 4);
+    put('e');
+    put(e < 0 ? '-' : '+');
+    put_unsigned(static_cast<unsigned long>(e < 0 ? -e : e), 2);
+  }
   void flush() {
     buf_[len_] = '\0';
     if (len_ > 0) (void)predik_semihost_puts(buf_);
@@ -104,6 +135,20 @@ void out_setpoint(int cycle, const float* q, int n, int iterations, int rollouts
     std::memcpy(&bits, &q[i], sizeof bits);
     line.put(' ');
     line.put_hex32(bits);
+  }
+  line.put(" cg=");
+  line.put_signed(iterations);
+  line.put('/');
+  line.put_signed(rollouts);
+  line.put('\n');
+}
+
+void out_setpoint(int cycle, const std::int32_t* q_raw, int n, int iterations, int rollouts) {
+  line.put("setpoint ");
+  line.put_signed(cycle);
+  for (int i = 0; i < n; ++i) {
+    line.put(' ');
+    line.put_hex32(static_cast<std::uint32_t>(q_raw[i]));
   }
   line.put(" cg=");
   line.put_signed(iterations);
@@ -141,6 +186,12 @@ void out_field(const char* key, float value) {
   line.put(key);
   line.put('=');
   line.put_sci(value);
+}
+void out_field_fixed(const char* key, long raw, int fraction_bits) {
+  line.put(' ');
+  line.put(key);
+  line.put('=');
+  line.put_sci_fixed(raw, fraction_bits);
 }
 void out_summary_end() { line.put('\n'); }
 

@@ -22,11 +22,13 @@
 //   tracking     task error |e| at the setpoint above max_task_error
 //   joint_limit  setpoint outside the joint limits
 //   speed        a joint faster than max_joint_speed between setpoints
-// Exit status of the programs: static_cast<int>(Failure) (0 = none).
+// Exit status of the programs: static_cast<int>(Failure) (0 = none,
+// fw_failure.hpp).
 #pragma once
 
 #include <cstdint>
 
+#include "fw_failure.hpp"
 #include "predik/mpc.hpp"
 #include "predik/self_collision.hpp"
 #include "scenarios.hpp"
@@ -55,22 +57,6 @@ struct LoopParams {
   /// instead of 32, which bounds the worst-case step (README "On the target").
   int max_backtracks = 4;
 };
-
-enum class Failure : std::uint8_t { none = 0, init, status, not_finite, collision, tracking, joint_limit, speed };
-
-constexpr const char* to_string(Failure f) {
-  switch (f) {
-    case Failure::none: return "pass";
-    case Failure::init: return "init";
-    case Failure::status: return "status";
-    case Failure::not_finite: return "not_finite";
-    case Failure::collision: return "collision";
-    case Failure::tracking: return "tracking";
-    case Failure::joint_limit: return "joint_limit";
-    case Failure::speed: return "speed";
-  }
-  return "unknown";
-}
 
 /// What one cycle produced (passed to the observer).
 struct CycleRecord {
