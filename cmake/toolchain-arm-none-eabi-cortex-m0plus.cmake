@@ -1,6 +1,7 @@
 # Cortex-M0+: Armv6-M (Thumb-1 plus a few 32-bit instructions), no FPU, no
-# hardware divide. float is software-emulated; the local-IK firmware runs in
-# float here until the fixed-point scalar (fixed_point/) takes over.
+# hardware divide. float is software-emulated; the local-IK firmware runs
+# here in soft float and, from the same source, in the fixed-point scalar
+# Q12_20 (fixed_point/).
 # QEMU 7.2 has no M0+ machine: the Armv6-M code runs on mps2-an385 (a
 # Cortex-M3 executes every Armv6-M instruction), with that board's memory map.
 set(PREDIK_ARM_CORE cortex-m0plus)

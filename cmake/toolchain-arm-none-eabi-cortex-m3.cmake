@@ -1,6 +1,6 @@
 # Cortex-M3: Armv7-M without FPU. float is software-emulated (libgcc soft
-# float); the local-IK firmware runs in float here until the fixed-point
-# scalar (fixed_point/) takes over.
+# float); the local-IK firmware runs here in soft float and, from the same
+# source, in the fixed-point scalar Q12_20 (fixed_point/).
 # QEMU 7.2 machine with this core: mps2-an385.
 set(PREDIK_ARM_CORE cortex-m3)
 set(PREDIK_ARM_CORE_FLAGS "-mcpu=cortex-m3 -mthumb")
