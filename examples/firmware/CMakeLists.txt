@@ -8,6 +8,10 @@
 #                         and Linux boards
 #   local_ik[_printf]     local_ik_firmware.cpp: the local IK baseline only;
 #                         every core (the one program for M0+/M3)
+#   drive_loop[_printf]   drive_loop_firmware.cpp: ports/'s CycleRunner with
+#                         the N = 50 MPC over the CANopen port and nine
+#                         simulated CiA 402 drives, SysTick clock, injected
+#                         faults; bare-metal cores with an FPU (M4F, M7)
 #
 # `_printf` = semihosted newlib-nano printf (with float); without the suffix
 # = no C library I/O at all (bare metal only). The heavy translation unit is
@@ -16,7 +20,8 @@
 #
 # CTest (label firmware) runs each program through CMAKE_CROSSCOMPILING_EMULATOR
 # (tools/qemu-run, qemu-user); a non-zero exit status or a fault fails the
-# test. tools/footprint measures these executables.
+# test (drive_loop: under -icount, see its block at the end). tools/footprint
+# measures these executables.
 include(predikFirmware)
 
 set(PREDIK_FIRMWARE_HORIZONS "15;50;200" CACHE STRING
@@ -95,4 +100,28 @@ if(PREDIK_FIRMWARE_LOCAL_IK)
     predik_add_target_executable(local_ik IO plain LIBRARIES predik_fw_local_ik)
     _predik_firmware_test(local_ik)
   endif()
+endif()
+
+# drive_loop[_printf]: drive_loop_firmware.cpp, the cycle runner of ports/
+# with the N = 50 MPC over the CANopen port and nine simulated CiA 402
+# drives, SysTick as its clock, with injected faults. Bare metal with an FPU
+# only (SysTick registers; float MPC). The tests run QEMU with -icount
+# shift=0 (virtual time = 1 ns per guest instruction) so that cycle times,
+# deadlines and overruns are the same on every run; strict_timing then fails
+# the run on any overrun but the injected one. N = 50: a cycle is 2.8 M
+# instructions (5.1 M worst), inside the 10 ms period at 1 ns each; N = 200
+# (10.7 M per step) would overrun every cycle of that model.
+if(PREDIK_TARGET_BARE_METAL AND NOT PREDIK_ARM_FPU STREQUAL "none")
+  set(_h 50)
+  add_library(predik_fw_drive_loop OBJECT drive_loop_firmware.cpp mpc_controller.cpp)
+  target_link_libraries(predik_fw_drive_loop PRIVATE predik_target_support predik::predik predik_warnings)
+  target_compile_definitions(predik_fw_drive_loop PRIVATE ${_defs} PREDIK_FW_HORIZON=${_h}
+    "PREDIK_FW_CONFIG=\"drive_loop_n${_h}\"")
+  target_compile_options(predik_fw_drive_loop PRIVATE ${PREDIK_FIRMWARE_HOT_FLAGS})
+  predik_add_target_executable(drive_loop IO plain LIBRARIES predik_fw_drive_loop)
+  predik_add_target_executable(drive_loop_printf IO printf LIBRARIES predik_fw_drive_loop)
+  _predik_firmware_test(drive_loop quiet strict_timing)
+  _predik_firmware_test(drive_loop_printf strict_timing)
+  set_tests_properties(firmware.drive_loop firmware.drive_loop_printf PROPERTIES
+    ENVIRONMENT "PREDIK_QEMU_EXTRA=-icount shift=0")
 endif()
