@@ -70,8 +70,10 @@
 // model, not the speed of an M4F: the insns line of tools/footprint gives
 // the instructions of a cycle to divide by your part's instruction rate.
 //
-// Output (fw_io.hpp): one `fault ...` line per injected fault (not with
-// quiet), `measure` lines for tools/footprint (with measure), the summary.
+// Output (fw_io.hpp): one `fault ...` line per injected fault and one
+// `resume ...` line per reaction (not with quiet), `measure` lines for
+// tools/footprint (with measure), the summary (max_cycle_us: the longest
+// cycle but the stalled one, stalled_cycle_us: that one, in SysTick time).
 // Instruction markers (tools/qemu_insn_plugin): begin/end around every
 // runner.cycle(), a lap when the port's read() returns and one when its
 // write() starts, so end − (second lap) = the port's part of the cycle
@@ -530,6 +532,7 @@ int main(int argc, char** argv) {
   S frozen_time = 0.0f;
   int settle_left = 0;
   bool stall_now = false;
+  std::uint64_t max_cycle_ticks = 0, stalled_cycle_ticks = 0;  // without / of the injected stall
   double max_step_ratio = 0.0;
   S max_task_error = 0.0f, max_resume_task_error = 0.0f, min_distance = 1e30f;
   JointVector previous = JointVector::Zero();
@@ -566,6 +569,8 @@ int main(int argc, char** argv) {
     const auto rep = g_runner.cycle();
     predik_insn_end();
     const ports::RunnerState after = rep.state;
+    if (stall_now) stalled_cycle_ticks = rep.cycle_ticks;
+    else max_cycle_ticks = predik::max_of(max_cycle_ticks, rep.cycle_ticks);
 
     if (stall_now) g_runs.add("drive_loop_stalled");
     else if (before == ports::RunnerState::bring_up) g_runs.add("drive_loop_bring_up");
@@ -718,7 +723,8 @@ int main(int argc, char** argv) {
   out_field("overruns", static_cast<long>(st.overruns));
   out_field("solver_deadlines", static_cast<long>(st.solver_deadlines));
   out_field("step_limited", static_cast<long>(st.step_limited));
-  out_field("max_cycle_us", static_cast<float>(static_cast<double>(st.max_cycle_ticks) * tick_us));
+  out_field("max_cycle_us", static_cast<float>(static_cast<double>(max_cycle_ticks) * tick_us));
+  out_field("stalled_cycle_us", static_cast<float>(static_cast<double>(stalled_cycle_ticks) * tick_us));
   out_field("max_step_ratio", static_cast<float>(max_step_ratio));
   out_field("min_distance", min_distance);
   out_field("max_task_error", max_task_error);
