@@ -85,6 +85,7 @@
 #include "board_support.hpp"
 #include "canopen.hpp"
 #include "cia402.hpp"
+#include "fw_args.hpp"
 #include "fw_io.hpp"
 #include "insn_markers.h"
 #include "mpc_loop.hpp"
@@ -449,19 +450,6 @@ class MeasureRuns {
   int n_ = 0;
   bool overflow_ = false;
 };
-
-bool starts_with(const char* s, const char* prefix) {
-  while (*prefix != '\0')
-    if (*s++ != *prefix++) return false;
-  return true;
-}
-
-int parse_int(const char* s, int fallback) {
-  int v = 0;
-  if (*s < '0' || *s > '9') return fallback;
-  while (*s >= '0' && *s <= '9') v = v * 10 + (*s++ - '0');
-  return v;
-}
 
 template <class T>
 T abs_of(T x) {

@@ -57,6 +57,7 @@
 
 #include "board_support.hpp"
 #include "fw_failure.hpp"
+#include "fw_args.hpp"
 #include "fw_io.hpp"
 #include "insn_markers.h"
 #include "predik/local_ik.hpp"
@@ -117,19 +118,6 @@ using Data = predik::LocalIkData<S, dof, Scenario::Task>;
 static_assert(Scenario::Task::dim == 6, "error_norm() is written for the 6-D pose task");
 
 Data data;  // the whole RAM of the local IK ("workspace" of the footprint table)
-
-bool starts_with(const char* s, const char* prefix) {
-  while (*prefix != '\0')
-    if (*s++ != *prefix++) return false;
-  return true;
-}
-
-int parse_int(const char* s, int fallback) {
-  int v = 0;
-  if (*s < '0' || *s > '9') return fallback;
-  while (*s >= '0' && *s <= '9') v = v * 10 + (*s++ - '0');
-  return v;
-}
 
 }  // namespace
 

@@ -28,6 +28,7 @@
 #include <cstddef>
 
 #include "board_support.hpp"
+#include "fw_args.hpp"
 #include "fw_io.hpp"
 #include "insn_markers.h"
 #include "mpc_loop.hpp"
@@ -132,19 +133,6 @@ __attribute__((noinline)) void measure_phases(const Mpc& controller) {
     (void)predik::collision_distances(*ocp.cost.first.model, *ocp.model, fk, cdata);
     return cdata.min_distance;
   });
-}
-
-bool starts_with(const char* s, const char* prefix) {
-  while (*prefix != '\0')
-    if (*s++ != *prefix++) return false;
-  return true;
-}
-
-int parse_int(const char* s, int fallback) {
-  int v = 0;
-  if (*s < '0' || *s > '9') return fallback;
-  while (*s >= '0' && *s <= '9') v = v * 10 + (*s++ - '0');
-  return v;
 }
 
 }  // namespace

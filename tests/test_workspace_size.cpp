@@ -1,0 +1,59 @@
+// The RAM of the predictive solver (README "Use it in your code", table
+// "Solver RAM"): sizeof(MpcController) for crops9_self_collision on the
+// acceleration level, both kinematics policies, float and double, and the
+// per-node growth the design promises (DESIGN.md §5): the recompute policy
+// stores exactly five joint vectors per horizon node (q, u, input,
+// gradient, direction), the cache policy adds exactly one NodeKinematics.
+// Anything else that grew with H would break these equalities.
+#include <doctest/doctest.h>
+
+#include <cstddef>
+#include <string>
+
+#include "predik/mpc.hpp"
+#include "scenarios.hpp"
+
+using namespace predik;
+
+namespace {
+
+template <class S, int H, KinematicsPolicy P>
+constexpr std::size_t controller_bytes() {
+  using Sc = scenarios::Crops9SelfCollision<S>;
+  return sizeof(MpcController<typename Sc::Task, S, Sc::dof, H, Level::acceleration, P, typename Sc::Cost,
+                              typename Sc::Path>);
+}
+
+template <class S, KinematicsPolicy P>
+void check_growth(const char* name) {
+  using Sc = scenarios::Crops9SelfCollision<S>;
+  const std::size_t s15 = controller_bytes<S, 15, P>();
+  const std::size_t s50 = controller_bytes<S, 50, P>();
+  const std::size_t s200 = controller_bytes<S, 200, P>();
+  std::size_t node = 5 * Sc::dof * sizeof(S);
+  if (P == KinematicsPolicy::cache) node += sizeof(NodeKinematics<S, Sc::dof, typename Sc::Task>);
+  MESSAGE("sizeof(MpcController) crops9 " << std::string(name) << ": N=15 " << s15 << " B, N=50 " << s50 << " B, N=200 "
+                                          << s200 << " B; per node " << node << " B");
+  // Affine in H with the documented slope (up to alignment padding of the
+  // whole object, at most one alignment unit).
+  const std::size_t pad = alignof(MpcController<typename Sc::Task, S, Sc::dof, 50, Level::acceleration, P,
+                                                typename Sc::Cost, typename Sc::Path>);
+  CHECK(s50 - s15 + pad >= 35 * node);
+  CHECK(s50 - s15 <= 35 * node + pad);
+  CHECK(s200 - s50 + pad >= 150 * node);
+  CHECK(s200 - s50 <= 150 * node + pad);
+}
+
+}  // namespace
+
+TEST_CASE("solver RAM grows by the documented bytes per horizon node") {
+  check_growth<float, KinematicsPolicy::recompute>("float recompute");
+  check_growth<float, KinematicsPolicy::cache>("float cache");
+  check_growth<double, KinematicsPolicy::recompute>("double recompute");
+  check_growth<double, KinematicsPolicy::cache>("double cache");
+}
+
+TEST_CASE("float recompute at N = 50 fits the Cortex-M4F budget (16 KiB)") {
+  // The firmware's figure (tools/footprint: workspace=...) is the same type.
+  CHECK(controller_bytes<float, 50, KinematicsPolicy::recompute>() <= 16 * 1024);
+}
