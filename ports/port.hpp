@@ -588,16 +588,26 @@ class CycleRunner {
     return clamp(p, S(prev - max_step_(i)), S(prev + max_step_(i)));
   }
 
+  /// The solver's deadline: asked before every CG iteration and, through
+  /// the no-argument call (cg.hpp has_rollout_check), before every further
+  /// rollout of a line search, so that one long line search cannot run past
+  /// the budget by more than one rollout (plus the restoring one).
+  struct SolverDeadline {
+    Clock* clock;
+    Ticks start;
+    std::uint64_t budget;
+    bool operator()() const {
+      return static_cast<std::uint64_t>(elapsed_ticks<Ticks>(start, clock->now())) < budget;
+    }
+    bool operator()(int, const S&) const { return (*this)(); }
+  };
+
   Status mpc_setpoint() {
     JointVector q0 = command_.position;
     if (options_.state_source == StateSource::measured) q0 = feedback_.position;
     Clock& clk = *clock_;
     const Ticks solve_start = clk.now();
-    const std::uint64_t budget = budget_ticks_;
-    auto deadline = [&clk, solve_start, budget](int, const S&) {
-      return static_cast<std::uint64_t>(elapsed_ticks<Ticks>(solve_start, clk.now())) < budget;
-    };
-    const Output out = controller_->step(q0, u_, t_, deadline);
+    const Output out = controller_->step(q0, u_, t_, SolverDeadline{&clk, solve_start, budget_ticks_});
     if (out.cg.status == Status::deadline) ++stats_.solver_deadlines;
     if (is_error(out.status)) return out.status;
     bool clipped = false;

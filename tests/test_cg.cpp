@@ -128,3 +128,61 @@ TEST_CASE("cg: in double the floor changes nothing on a well-resolved problem") 
     CHECK(std::abs(p.x - 1.0) < 1e-7);
   }
 }
+
+namespace {
+
+/// A deadline that allows `rollouts_left` further line-search rollouts and
+/// every iteration start (counts how often it was asked).
+struct RolloutBudget {
+  int rollouts_left = 0;
+  int asked = 0;
+  bool operator()() {
+    ++asked;
+    return rollouts_left-- > 0;
+  }
+  template <class S>
+  bool operator()(int, const S&) {
+    return true;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("cg: a budget callable with no arguments cuts a line search short") {
+  // A warm step 1000 times too long: the first trial overshoots (Φ grows),
+  // the search has to backtrack about ten times to find a decrease.
+  auto run = [](int allowed, CgResult<double>& r, int& asked) {
+    Parabola<double> p;
+    p.x = 0.999;
+    CgOptions<double> opt;
+    opt.max_iterations = 1;
+    CgState<double> state;
+    state.step = 1000.0;
+    RolloutBudget budget{allowed};
+    r = cg_minimize(p, state, opt, budget);
+    asked = budget.asked;
+    return p.x;
+  };
+  CgResult<double> free_run, cut;
+  int asked_free = 0, asked_cut = 0;
+  (void)run(1000, free_run, asked_free);
+  MESSAGE("unbounded: rollouts " << free_run.rollouts << ", asked " << asked_free);
+  REQUIRE(free_run.iterations == 1);
+  REQUIRE(free_run.rollouts >= 6);  // the case needs backtracking at all
+
+  const double x = run(0, cut, asked_cut);
+  CHECK(cut.iterations == 0);
+  CHECK(cut.stop == CgStop::deadline);
+  CHECK(cut.status == Status::deadline);
+  CHECK(cut.rollouts == 3);  // Φ(x), the first trial, the restoring rollout
+  CHECK(asked_cut == 1);
+  CHECK(x == 0.999);  // x untouched, its states restored
+  CHECK(cut.cost == cut.initial_cost);
+
+  // Budgets with only (j, Φ) — trace hooks, iteration caps — are never asked
+  // inside a line search.
+  auto trace = [](int, const double&) { return true; };
+  CHECK(!has_rollout_check<decltype(trace)>::value);
+  CHECK(has_rollout_check<RolloutBudget>::value);
+  CHECK(!has_rollout_check<NoBudget>::value);
+}

@@ -14,6 +14,9 @@
 // by the constant factor h, which cancels in β and is absorbed by the step.
 #pragma once
 
+#include <type_traits>
+#include <utility>
+
 #include <Eigen/Core>
 
 #include "predik/config.hpp"
@@ -79,11 +82,30 @@ struct NoBudget {
   }
 };
 
+/// Budgets that can also be asked with no arguments (`bool budget()`) are
+/// asked before every further rollout of a line search, not only between
+/// iterations: a deadline can then cut a long line search short (one
+/// iteration per cycle is the common MPC setting, and a search that
+/// backtracks is its slowest part). Budgets with only (j, cost) — iteration
+/// caps, trace hooks — are asked between iterations only.
+template <class Budget, class = void>
+struct has_rollout_check : std::false_type {};
+template <class Budget>
+struct has_rollout_check<Budget, std::void_t<decltype(bool(std::declval<Budget&>()()))>> : std::true_type {};
+
+/// `budget()` when the budget has it (see has_rollout_check), else true.
+template <class Budget>
+bool rollout_allowed(Budget& budget) {
+  if constexpr (has_rollout_check<Budget>::value) return bool(budget());
+  else return true;
+}
+
 template <class S>
 struct LineSearchResult {
   bool accepted = false;
   S alpha = S(0);
   S cost = S(0);
+  bool timed_out = false;  ///< the budget ended the search
 };
 
 /// Armijo line search along the problem's direction from cost φ(0) with
@@ -102,9 +124,13 @@ struct LineSearchResult {
 /// backtracking (which only shrinks α) could never recover — and the search
 /// gives up as soon as the next backtrack would fall below the floor,
 /// instead of spending the remaining rollouts on noise.
-template <class Problem, class S>
+///
+/// Deadline: every rollout after the first asks rollout_allowed(budget);
+/// on false the search ends with what it has (`timed_out` set; a first
+/// trial with sufficient decrease is still accepted).
+template <class Problem, class S, class Budget = NoBudget>
 LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope, S alpha,
-                                const CgOptions<S>& opt, int& rollouts) {
+                                const CgOptions<S>& opt, int& rollouts, Budget&& budget = Budget{}) {
   LineSearchResult<S> best;
   auto sufficient = [&](const S& a, const S& phi, const S& lin) {
     (void)a;
@@ -114,6 +140,10 @@ LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope,
   const S min_alpha = slope < S(0) ? S(noise / -slope) : S(0);
   alpha = max_of(alpha, min_alpha);
   for (int b = 0; b <= opt.max_backtracks; ++b) {
+    if (b > 0 && !rollout_allowed(budget)) {
+      best.timed_out = true;
+      break;
+    }
     const auto r = problem.trial(alpha);
     ++rollouts;
     const bool ok = r.status == Status::ok;
@@ -126,6 +156,10 @@ LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope,
         best = {true, alpha, r.cost};
         // One refinement trial at the model's minimizer when it differs.
         if (S(0) < c && (next < alpha * cst<S>(0.8) || alpha * cst<S>(1.25) < next)) {
+          if (!rollout_allowed(budget)) {
+            best.timed_out = true;
+            return best;
+          }
           const auto r2 = problem.trial(next);
           ++rollouts;
           if (r2.status == Status::ok && r2.cost < best.cost && sufficient(next, r2.cost, r2.slope))
@@ -143,8 +177,13 @@ LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope,
 /// Minimize Φ from the problem's current x. `budget(j, Φ_j)` is asked before
 /// iteration j with the current cost (j = 0 included: a budget that refuses
 /// at once returns the starting point, evaluated, with Status::deadline); it
-/// doubles as a per-iteration trace hook. x is always the best
-/// iterate found: steps are only accepted on sufficient decrease.
+/// doubles as a per-iteration trace hook. A budget that is also callable as
+/// `budget()` is asked before every further rollout of a line search too
+/// (has_rollout_check): when it refuses, the iteration ends with the best
+/// sufficient decrease found so far, or without a step (Status::deadline
+/// either way; one more rollout restores the states of x in that case). x is
+/// always the best iterate found: steps are only accepted on sufficient
+/// decrease.
 template <class Problem, class S, class Budget = NoBudget>
 CgResult<S> cg_minimize(Problem& problem, CgState<S>& state, const CgOptions<S>& opt,
                         Budget&& budget = Budget{}) {
@@ -199,11 +238,11 @@ CgResult<S> cg_minimize(Problem& problem, CgState<S>& state, const CgOptions<S>&
       const S dmax = problem.direction_max_abs();
       alpha = S(0) < dmax ? opt.initial_step / dmax : opt.initial_step;
     }
-    const LineSearchResult<S> ls = line_search(problem, res.cost, slope, alpha, opt, res.rollouts);
+    const LineSearchResult<S> ls = line_search(problem, res.cost, slope, alpha, opt, res.rollouts, budget);
     if (!ls.accepted) {
       (void)problem.trial(S(0));  // states back to the best iterate
       ++res.rollouts;
-      res.stop = CgStop::no_decrease;
+      res.stop = ls.timed_out ? CgStop::deadline : CgStop::no_decrease;
       break;
     }
     alpha = ls.alpha;
@@ -218,6 +257,10 @@ CgResult<S> cg_minimize(Problem& problem, CgState<S>& state, const CgOptions<S>&
     ++res.iterations;
     const S old_cost = res.cost;
     res.cost = new_cost;
+    if (ls.timed_out) {
+      res.stop = CgStop::deadline;
+      break;
+    }
     // Exit of Algorithm 1: relative decrease below ε.
     const S denom = max_of(old_cost < S(0) ? S(-old_cost) : old_cost, Eigen::NumTraits<S>::epsilon());
     if ((old_cost - new_cost) / denom < opt.relative_tolerance) {
