@@ -186,3 +186,20 @@ TEST_CASE("cg: a budget callable with no arguments cuts a line search short") {
   CHECK(has_rollout_check<RolloutBudget>::value);
   CHECK(!has_rollout_check<NoBudget>::value);
 }
+
+TEST_CASE("cg: a slope too flat for any finite step ends the search at once") {
+  // Φ ≈ 1e308 with slope −4e-20: the step that would show a decrease above
+  // Φ's rounding noise is 16 ε Φ / 4e-20 = inf. Trying it would evaluate
+  // Φ(inf) and backtrack from infinity for max_backtracks rollouts.
+  Parabola<double> p;
+  p.c = 1e308;
+  p.x = 1.0 - 1e-10;
+  CgOptions<double> opt;
+  opt.max_iterations = 3;
+  CgState<double> state;
+  const CgResult<double> r = cg_minimize(p, state, opt);
+  CHECK(r.iterations == 0);
+  CHECK(r.stop == CgStop::no_decrease);
+  CHECK(r.rollouts == 2);  // Φ(x) and the restoring rollout, no trial
+  CHECK(p.x == 1.0 - 1e-10);
+}

@@ -138,6 +138,8 @@ LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope,
   };
   const S noise = opt.resolution * Eigen::NumTraits<S>::epsilon() * (phi0 < S(0) ? S(-phi0) : phi0);
   const S min_alpha = slope < S(0) ? S(noise / -slope) : S(0);
+  // A slope so flat that no finite step could show a decrease: nothing to try.
+  if (!is_finite(min_alpha)) return best;
   alpha = max_of(alpha, min_alpha);
   for (int b = 0; b <= opt.max_backtracks; ++b) {
     if (b > 0 && !rollout_allowed(budget)) {
