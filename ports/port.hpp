@@ -49,6 +49,7 @@
 
 #include <Eigen/Core>
 
+#include "predik/cg.hpp"
 #include "predik/config.hpp"
 
 namespace predik {
@@ -589,18 +590,20 @@ class CycleRunner {
   }
 
   /// The solver's deadline: asked before every CG iteration and, through
-  /// the no-argument call (cg.hpp has_rollout_check), before every further
-  /// rollout of a line search, so that one long line search cannot run past
-  /// the budget by more than one rollout (plus the restoring one).
+  /// rollout_allowed() (cg.hpp has_rollout_check), before every further
+  /// rollout of a line search and every backward pass, so that a step
+  /// cannot run past the budget by more than one rollout (plus the one that
+  /// restores the plan's states).
   struct SolverDeadline {
     Clock* clock;
     Ticks start;
     std::uint64_t budget;
-    bool operator()() const {
+    bool rollout_allowed() const {
       return static_cast<std::uint64_t>(elapsed_ticks<Ticks>(start, clock->now())) < budget;
     }
-    bool operator()(int, const S&) const { return (*this)(); }
+    bool operator()(int, const S&) const { return rollout_allowed(); }
   };
+  static_assert(has_rollout_check<SolverDeadline>::value, "the deadline must reach into the line search");
 
   Status mpc_setpoint() {
     JointVector q0 = command_.position;

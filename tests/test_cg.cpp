@@ -136,7 +136,7 @@ namespace {
 struct RolloutBudget {
   int rollouts_left = 0;
   int asked = 0;
-  bool operator()() {
+  bool rollout_allowed() {
     ++asked;
     return rollouts_left-- > 0;
   }
@@ -148,7 +148,7 @@ struct RolloutBudget {
 
 }  // namespace
 
-TEST_CASE("cg: a budget callable with no arguments cuts a line search short") {
+TEST_CASE("cg: a budget with rollout_allowed() cuts a line search short") {
   // A warm step 1000 times too long: the first trial overshoots (Φ grows),
   // the search has to backtrack about ten times to find a decrease.
   auto run = [](int allowed, CgResult<double>& r, int& asked) {
@@ -179,10 +179,12 @@ TEST_CASE("cg: a budget callable with no arguments cuts a line search short") {
   CHECK(x == 0.999);  // x untouched, its states restored
   CHECK(cut.cost == cut.initial_cost);
 
-  // Budgets with only (j, Φ) — trace hooks, iteration caps — are never asked
-  // inside a line search.
+  // Budgets with only (j, Φ) — trace hooks, iteration caps, any lambda,
+  // variadic ones included — are never asked inside a line search.
   auto trace = [](int, const double&) { return true; };
+  auto variadic = [](auto&&...) { return true; };
   CHECK(!has_rollout_check<decltype(trace)>::value);
+  CHECK(!has_rollout_check<decltype(variadic)>::value);
   CHECK(has_rollout_check<RolloutBudget>::value);
   CHECK(!has_rollout_check<NoBudget>::value);
 }
@@ -202,4 +204,41 @@ TEST_CASE("cg: a slope too flat for any finite step ends the search at once") {
   CHECK(r.stop == CgStop::no_decrease);
   CHECK(r.rollouts == 2);  // Φ(x) and the restoring rollout, no trial
   CHECK(p.x == 1.0 - 1e-10);
+}
+
+TEST_CASE("cg: a deadline after an accepted first trial keeps that step") {
+  // The warm step lands close to the minimizer (the quadratic model would
+  // refine it): the first trial is a sufficient decrease, the deadline then
+  // refuses the refinement — the step is taken, the stop is the deadline.
+  Parabola<double> p;
+  p.x = 0.999;
+  CgOptions<double> opt;
+  opt.max_iterations = 3;
+  CgState<double> state;
+  state.step = 0.05 / 1.5;  // first trial alpha = 0.05 (the minimizer is 0.5)
+  RolloutBudget budget{0};
+  const CgResult<double> r = cg_minimize(p, state, opt, budget);
+  CHECK(r.iterations == 1);
+  CHECK(r.stop == CgStop::deadline);
+  CHECK(r.status == Status::deadline);
+  CHECK(r.rollouts == 2);  // Φ(x) and the accepted trial: accept needs no re-rollout
+  CHECK(r.cost < r.initial_cost);
+  CHECK(p.x > 0.999);
+  CHECK(p.x < 1.0);
+}
+
+TEST_CASE("cg: with several iterations the deadline is asked before the backward pass") {
+  // One rollout allowed after the first trial: iteration 0 may refine, and
+  // iteration 1's gradient is then refused (it costs more than a rollout).
+  Parabola<double> p;
+  p.x = 0.9;
+  CgOptions<double> opt;
+  opt.max_iterations = 10;
+  opt.relative_tolerance = 0;
+  CgState<double> state;
+  RolloutBudget budget{1};
+  const CgResult<double> r = cg_minimize(p, state, opt, budget);
+  CHECK(r.stop == CgStop::deadline);
+  CHECK(r.iterations == 1);
+  CHECK(budget.asked == 2);
 }

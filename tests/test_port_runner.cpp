@@ -306,8 +306,9 @@ TEST_CASE("runner: overruns and solver deadlines from the clock are detected and
   for (int k = 0; k < 20; ++k) (void)r.cycle();
   CHECK(r.runner.stats().overruns == 0u);
   CHECK(r.runner.stats().solver_deadlines == 0u);
-  // Every clock reading now costs 3 ms: the solver's 5 ms budget ends after
-  // the first iteration check, and the cycle (≥ 4 readings) exceeds 10 ms.
+  // Every clock reading now costs 3 ms: the solver's 5 ms budget ends at
+  // the first check after the iteration-0 one (a line-search rollout or the
+  // next backward pass), and the cycle (≥ 4 readings) exceeds 10 ms.
   r.clock.set_auto_advance(3000);
   const auto rep = r.cycle();
   CHECK(rep.overrun);

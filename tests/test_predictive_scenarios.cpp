@@ -397,21 +397,29 @@ TEST_CASE("acceleration-level MPC: planar4_obstacle, horizons 0.15 s, 0.5 s, 2 s
   // Once the plan is converged the moving-horizon optimum itself moves
   // smoothly on both levels, so that start-up step is the difference; at
   // 0.5 s / 0.15 s the obstacle is beyond the horizon at t = 0 and both
-  // levels stay smooth (reported). Over all joints the peak |q̈| is set by
-  // the task's own acceleration (min-norm: ≈ 0.47), not by the nullspace,
-  // so the 5× is asserted on the joint the paper plots. 5 iterations per
-  // cycle: the plan is converged every cycle (relative decrease < 1e-6),
-  // so the comparison does not depend on the iteration budget.
+  // levels stay smooth (asserted at 0.5 s below). Over all joints the
+  // acceleration level's peak |q̈| (≈ 0.61, at the path's deceleration) is
+  // the task's own acceleration, not the nullspace's (min-norm alone has
+  // 0.47), so the 5× is asserted on the joint the paper plots. 5
+  // iterations per cycle: the plan is converged every cycle (relative
+  // decrease < 1e-6), so the comparison does not depend on the budget.
+  // The 0.5 s check pins the line search's resolution floor in double:
+  // without it the velocity level's line searches failed on rounding noise
+  // and its first input then jumped mid-run (max |q̈| 27.4).
   const RunFigures a200x5 = run_mpc<200, Level::acceleration>(sc, 0.01, 5);
   const RunFigures v200x5 = run_mpc<200, Level::velocity>(sc, 0.0, 5);
   report("planar4 MPC acc 2 s, 5 it/cycle", a200x5);
   report("planar4 MPC vel 2 s, 5 it/cycle", v200x5);
-  report("planar4 MPC acc 0.5 s, 5 it/cycle", run_mpc<50, Level::acceleration>(sc, 0.01, 5));
-  report("planar4 MPC vel 0.5 s, 5 it/cycle", run_mpc<50, Level::velocity>(sc, 0.0, 5));
+  const RunFigures a50x5 = run_mpc<50, Level::acceleration>(sc, 0.01, 5);
+  const RunFigures v50x5 = run_mpc<50, Level::velocity>(sc, 0.0, 5);
+  report("planar4 MPC acc 0.5 s, 5 it/cycle", a50x5);
+  report("planar4 MPC vel 0.5 s, 5 it/cycle", v50x5);
   CHECK(a200x5.min_distance > 0.0);
   CHECK(v200x5.min_distance > 0.0);
   CHECK(5 * a200x5.max_qdd_joint[1] <= v200x5.max_qdd_joint[1]);  // Fig. 5 vs Fig. 6 (q̇_2)
-  CHECK(a200x5.max_qdd <= v200x5.max_qdd);                        // and no worse on any joint
+  CHECK(a200x5.max_qdd <= v200x5.max_qdd);                        // and no worse over all joints
+  CHECK(v50x5.max_qdd < 2.0);  // no mid-run jumps once line searches resolve Φ (0.91 seen)
+  CHECK(a50x5.max_qdd < 2.0);
 }
 
 TEST_CASE("acceleration-level MPC: crops9_self_collision, horizons 0.15 s, 0.5 s, 2 s (paper Fig. 7)") {

@@ -53,8 +53,14 @@ struct CgOptions {
   /// chain of products), so a trial whose predicted decrease −slope·α is
   /// below  resolution·ε·|Φ(0)|  cannot be told from noise. The line search
   /// starts no lower than that step and stops backtracking below it (see
-  /// line_search). Negligible in double; decisive in float, where the
-  /// per-cycle decrease of a warm-started MPC is often a few ulps of Φ.
+  /// line_search). Decisive in float, where the per-cycle decrease of a
+  /// warm-started MPC is often a few ulps of Φ, and it matters in double
+  /// too: a warm step inherited from a cycle with a larger gradient used to
+  /// fail there the same way (velocity-level MPC, planar4, 0.5 s, 5
+  /// iterations per cycle: Φ 1.277 and max |q̈| 27.4 without the floor,
+  /// 1.195 and 0.91 with it). For scalars whose ε is an absolute resolution
+  /// (fixed point: one LSB) the product ε·|Φ| is not a rounding level: set
+  /// 0 there.
   S resolution = cst<S>(16);
 };
 
@@ -82,21 +88,23 @@ struct NoBudget {
   }
 };
 
-/// Budgets that can also be asked with no arguments (`bool budget()`) are
-/// asked before every further rollout of a line search, not only between
-/// iterations: a deadline can then cut a long line search short (one
-/// iteration per cycle is the common MPC setting, and a search that
-/// backtracks is its slowest part). Budgets with only (j, cost) — iteration
-/// caps, trace hooks — are asked between iterations only.
+/// Budgets with a member `bool rollout_allowed()` (opt-in, by name) are
+/// also asked before every further rollout of a line search and before the
+/// backward pass of the next iteration, not only between iterations: a
+/// deadline can then cut a long line search short (one iteration per cycle
+/// is the common MPC setting, and a search that backtracks is its slowest
+/// part). Budgets with only (j, cost) — iteration caps, trace hooks,
+/// lambdas — are asked between iterations only.
 template <class Budget, class = void>
 struct has_rollout_check : std::false_type {};
 template <class Budget>
-struct has_rollout_check<Budget, std::void_t<decltype(bool(std::declval<Budget&>()()))>> : std::true_type {};
+struct has_rollout_check<Budget, std::void_t<decltype(bool(std::declval<Budget&>().rollout_allowed()))>>
+    : std::true_type {};
 
-/// `budget()` when the budget has it (see has_rollout_check), else true.
+/// budget.rollout_allowed() when the budget has it (has_rollout_check), else true.
 template <class Budget>
 bool rollout_allowed(Budget& budget) {
-  if constexpr (has_rollout_check<Budget>::value) return bool(budget());
+  if constexpr (has_rollout_check<Budget>::value) return bool(budget.rollout_allowed());
   else return true;
 }
 
@@ -179,9 +187,10 @@ LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope,
 /// Minimize Φ from the problem's current x. `budget(j, Φ_j)` is asked before
 /// iteration j with the current cost (j = 0 included: a budget that refuses
 /// at once returns the starting point, evaluated, with Status::deadline); it
-/// doubles as a per-iteration trace hook. A budget that is also callable as
-/// `budget()` is asked before every further rollout of a line search too
-/// (has_rollout_check): when it refuses, the iteration ends with the best
+/// doubles as a per-iteration trace hook. A budget with a member
+/// `rollout_allowed()` is asked before every further rollout of a line
+/// search and before each backward pass too (has_rollout_check): when it
+/// refuses, the iteration ends with the best
 /// sufficient decrease found so far, or without a step (Status::deadline
 /// either way; one more rollout restores the states of x in that case). x is
 /// always the best iterate found: steps are only accepted on sufficient
@@ -270,6 +279,10 @@ CgResult<S> cg_minimize(Problem& problem, CgState<S>& state, const CgOptions<S>&
       break;
     }
     if (j + 1 == opt.max_iterations) break;  // no gradient needed after the last step
+    if (!rollout_allowed(budget)) {  // the backward pass costs about 1.3 rollouts
+      res.stop = CgStop::deadline;
+      break;
+    }
     prev_gg = gs.gg;
     gs = problem.gradient();
     if (gs.status != Status::ok) {

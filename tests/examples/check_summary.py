@@ -236,7 +236,7 @@ def cmd_demo(program, outdir):
         check(v["max_qdd_j2"] >= 5 * a["max_qdd_j2"], "Fig. 5/6: max |qdd_2| velocity %g vs acceleration %g"
               % (v["max_qdd_j2"], a["max_qdd_j2"]))
         check(v["max_qdd"] >= a["max_qdd"], "Fig. 5/6: max |qdd| velocity %g vs acceleration %g"
-              % (v["max_qdd"], a["max_qdd"]))
+              % (v["max_qdd"], a["max_qdd"]))  # the maximum over all joints
         check(os.path.isfile(os.path.join(outdir, p4 + "mpc-velocity_2s_5it_plans.csv")), "Fig. 5 plans missing")
     except KeyError as e:
         check(False, "predik_demo: run %s missing from summaries.txt" % e)
