@@ -86,27 +86,19 @@
 #include "canopen.hpp"
 #include "cia402.hpp"
 #include "fw_args.hpp"
+#include "fw_controller.hpp"
 #include "fw_io.hpp"
 #include "insn_markers.h"
 #include "mpc_loop.hpp"
 #include "port.hpp"
 #include "sim.hpp"
 
-#ifndef PREDIK_FW_HORIZON
-#define PREDIK_FW_HORIZON 50
-#endif
 #ifndef PREDIK_FW_TARGET
 #define PREDIK_FW_TARGET "host"
 #endif
 #ifndef PREDIK_FW_CONFIG
 #define PREDIK_FW_CONFIG "drive_loop"
 #endif
-
-namespace predik_fw {
-constexpr int firmware_horizon = PREDIK_FW_HORIZON;
-// The whole solver RAM, in static storage (defined in mpc_controller.cpp).
-extern Controller<firmware_horizon> firmware_controller;
-}  // namespace predik_fw
 
 namespace {
 

@@ -7,12 +7,8 @@
 // constants — is compiled with the size-optimising flags of the support
 // code (PREDIK_TARGET_COLD_FLAGS) instead of the solver's loop-unrolling
 // ones, under which it grows to ~4 KB of straight-line stores.
-#include "mpc_loop.hpp"
-
-#ifndef PREDIK_FW_HORIZON
-#define PREDIK_FW_HORIZON 50
-#endif
+#include "fw_controller.hpp"
 
 namespace predik_fw {
-Controller<PREDIK_FW_HORIZON> firmware_controller;
+Controller<firmware_horizon> firmware_controller;
 }  // namespace predik_fw
