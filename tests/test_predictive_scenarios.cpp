@@ -385,6 +385,19 @@ RunFigures check_mpc_horizons(const Sc& sc, const std::string& name) {
   return a200;
 }
 
+/// Fig. 5 vs 6: acceleration- and velocity-level MPC at the same horizon,
+/// 5 CG iterations per cycle, reported.
+struct LevelPair {
+  RunFigures acc, vel;
+};
+template <int H, class Sc>
+LevelPair compare_levels(const Sc& sc, const std::string& name, const std::string& horizon) {
+  LevelPair p{run_mpc<H, Level::acceleration>(sc, 0.01, 5), run_mpc<H, Level::velocity>(sc, 0.0, 5)};
+  report(name + " MPC acc " + horizon + ", 5 it/cycle", p.acc);
+  report(name + " MPC vel " + horizon + ", 5 it/cycle", p.vel);
+  return p;
+}
+
 TEST_CASE("acceleration-level MPC: planar4_obstacle, horizons 0.15 s, 0.5 s, 2 s (paper Fig. 3, 5, 6)") {
   static const Planar4Obstacle<double> sc;
   (void)check_mpc_horizons(sc, "planar4");
@@ -406,20 +419,14 @@ TEST_CASE("acceleration-level MPC: planar4_obstacle, horizons 0.15 s, 0.5 s, 2 s
   // The 0.5 s check pins the line search's resolution floor in double:
   // without it the velocity level's line searches failed on rounding noise
   // and its first input then jumped mid-run (max |q̈| 27.4).
-  const RunFigures a200x5 = run_mpc<200, Level::acceleration>(sc, 0.01, 5);
-  const RunFigures v200x5 = run_mpc<200, Level::velocity>(sc, 0.0, 5);
-  report("planar4 MPC acc 2 s, 5 it/cycle", a200x5);
-  report("planar4 MPC vel 2 s, 5 it/cycle", v200x5);
-  const RunFigures a50x5 = run_mpc<50, Level::acceleration>(sc, 0.01, 5);
-  const RunFigures v50x5 = run_mpc<50, Level::velocity>(sc, 0.0, 5);
-  report("planar4 MPC acc 0.5 s, 5 it/cycle", a50x5);
-  report("planar4 MPC vel 0.5 s, 5 it/cycle", v50x5);
-  CHECK(a200x5.min_distance > 0.0);
-  CHECK(v200x5.min_distance > 0.0);
-  CHECK(5 * a200x5.max_qdd_joint[1] <= v200x5.max_qdd_joint[1]);  // Fig. 5 vs Fig. 6 (q̇_2)
-  CHECK(a200x5.max_qdd <= v200x5.max_qdd);                        // and no worse over all joints
-  CHECK(v50x5.max_qdd < 2.0);  // no mid-run jumps once line searches resolve Φ (0.91 seen)
-  CHECK(a50x5.max_qdd < 2.0);
+  const LevelPair h200 = compare_levels<200>(sc, "planar4", "2 s");
+  const LevelPair h50 = compare_levels<50>(sc, "planar4", "0.5 s");
+  CHECK(h200.acc.min_distance > 0.0);
+  CHECK(h200.vel.min_distance > 0.0);
+  CHECK(5 * h200.acc.max_qdd_joint[1] <= h200.vel.max_qdd_joint[1]);  // Fig. 5 vs Fig. 6 (q̇_2)
+  CHECK(h200.acc.max_qdd <= h200.vel.max_qdd);                        // and no worse over all joints
+  CHECK(h50.vel.max_qdd < 2.0);  // no mid-run jumps once line searches resolve Φ (0.91 seen)
+  CHECK(h50.acc.max_qdd < 2.0);
 }
 
 TEST_CASE("acceleration-level MPC: crops9_self_collision, horizons 0.15 s, 0.5 s, 2 s (paper Fig. 7)") {
@@ -430,12 +437,9 @@ TEST_CASE("acceleration-level MPC: crops9_self_collision, horizons 0.15 s, 0.5 s
   // nullspace motion from t = 0 and commands it as a velocity step from
   // rest (paper §II-D, "nonzero initial joint velocities"); the
   // acceleration level starts from the measured u_0 = 0 and ramps.
-  const RunFigures a200x5 = run_mpc<200, Level::acceleration>(sc, 0.01, 5);
-  const RunFigures v200x5 = run_mpc<200, Level::velocity>(sc, 0.0, 5);
-  report("crops9 MPC acc 2 s, 5 it/cycle", a200x5);
-  report("crops9 MPC vel 2 s, 5 it/cycle", v200x5);
-  CHECK(a200x5.min_distance > 0.0);
-  CHECK(5 * a200x5.max_qdd <= v200x5.max_qdd);  // all joints
+  const LevelPair h200 = compare_levels<200>(sc, "crops9", "2 s");
+  CHECK(h200.acc.min_distance > 0.0);
+  CHECK(5 * h200.acc.max_qdd <= h200.vel.max_qdd);  // all joints
 }
 
 TEST_CASE("float instantiation runs both scenarios (acceleration-level MPC)") {

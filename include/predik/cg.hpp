@@ -140,10 +140,7 @@ template <class Problem, class S, class Budget = NoBudget>
 LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope, S alpha,
                                 const CgOptions<S>& opt, int& rollouts, Budget&& budget = Budget{}) {
   LineSearchResult<S> best;
-  auto sufficient = [&](const S& a, const S& phi, const S& lin) {
-    (void)a;
-    return phi < phi0 && phi <= phi0 + opt.armijo * lin;
-  };
+  auto sufficient = [&](const S& phi, const S& lin) { return phi < phi0 && phi <= phi0 + opt.armijo * lin; };
   const S noise = opt.resolution * Eigen::NumTraits<S>::epsilon() * (phi0 < S(0) ? S(-phi0) : phi0);
   const S min_alpha = slope < S(0) ? S(noise / -slope) : S(0);
   // A slope so flat that no finite step could show a decrease: nothing to try.
@@ -162,7 +159,7 @@ LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope,
     if (ok) {
       const S c = (r.cost - phi0 - slope * alpha) / (alpha * alpha);
       if (S(0) < c) next = clamp(S(-slope / (S(2) * c)), S(alpha / cst<S>(10)), S(alpha * cst<S>(4)));
-      if (sufficient(alpha, r.cost, r.slope)) {
+      if (sufficient(r.cost, r.slope)) {
         best = {true, alpha, r.cost};
         // One refinement trial at the model's minimizer when it differs.
         if (S(0) < c && (next < alpha * cst<S>(0.8) || alpha * cst<S>(1.25) < next)) {
@@ -172,7 +169,7 @@ LineSearchResult<S> line_search(Problem& problem, const S& phi0, const S& slope,
           }
           const auto r2 = problem.trial(next);
           ++rollouts;
-          if (r2.status == Status::ok && r2.cost < best.cost && sufficient(next, r2.cost, r2.slope))
+          if (r2.status == Status::ok && r2.cost < best.cost && sufficient(r2.cost, r2.slope))
             best = {true, next, r2.cost};
         }
         return best;
