@@ -235,13 +235,22 @@ constexpr void sincos(Q<I, F> x, Q<I, F>* s, Q<I, F>* c) noexcept {
   *s = r.sin;
   *c = r.cos;
 }
+/// predik's generic pair hook (config.hpp sin_cos), found by ADL: one
+/// reduction and one polynomial evaluation for both (the FK of every
+/// revolute joint).
+template <int I, int F>
+constexpr void sin_cos(const Q<I, F>& x, Q<I, F>& s, Q<I, F>& c) noexcept {
+  const SinCos<I, F> r = sincos(x);
+  s = r.sin;
+  c = r.cos;
+}
 template <int I, int F>
 constexpr Q<I, F> sin(Q<I, F> x) noexcept {
-  return Q<I, F>::from_raw(detail::from_work<F>(detail::sincos_phase(detail::phase_of<F>(x.raw())).s));
+  return sincos(x).sin;
 }
 template <int I, int F>
 constexpr Q<I, F> cos(Q<I, F> x) noexcept {
-  return Q<I, F>::from_raw(detail::from_work<F>(detail::sincos_phase(detail::phase_of<F>(x.raw())).c));
+  return sincos(x).cos;
 }
 
 /// Angle of (x, y) in [-π, π] (saturated to the range in formats with fewer

@@ -152,8 +152,6 @@ Status forward_kinematics(const ChainModel<S, N>& model, ChainData<S, N>& data,
   static_assert(Derived::RowsAtCompileTime == N && Derived::ColsAtCompileTime == 1,
                 "q must be an N-vector");
   if (!all_finite(q)) return Status::not_finite_input;
-  using std::cos;
-  using std::sin;
   Matrix3<S> R = Matrix3<S>::Identity();
   Vector3<S> p = Vector3<S>::Zero();
   for (int i = 0; i < N; ++i) {
@@ -163,8 +161,8 @@ Status forward_kinematics(const ChainModel<S, N>& model, ChainData<S, N>& data,
     if (jt.origin_rotates) R = (R * jt.origin.R).eval();
     const S qi = q.coeff(i);
     if (jt.type == JointType::revolute) {
-      const S c = cos(qi);
-      const S s = sin(qi);
+      S s, c;
+      sin_cos(qi, s, c);
       if (jt.axis_index >= 0) {
         detail::rotate_about_unit_axis(R, jt.axis_index, c, s);
       } else {

@@ -77,6 +77,18 @@ constexpr bool is_finite(const Scalar& x) noexcept {
   return d == d;  // NaN - NaN and Inf - Inf are NaN
 }
 
+/// sin x and cos x of one argument. Generic code calls this where it needs
+/// both: a scalar with an overload found by ADL does one argument reduction
+/// for the pair (predik::fixed::Q: its sincos); float/double use the two std
+/// calls, which GCC merges into one sincos call.
+template <class Scalar>
+void sin_cos(const Scalar& x, Scalar& s, Scalar& c) {
+  using std::cos;
+  using std::sin;
+  s = sin(x);
+  c = cos(x);
+}
+
 /// True when every coefficient of an Eigen expression is finite.
 template <class Derived>
 bool all_finite(const Eigen::MatrixBase<Derived>& m) noexcept {
