@@ -24,6 +24,7 @@
 #include "predik/chain.hpp"
 #include "predik/config.hpp"
 #include "predik/costs.hpp"
+#include "predik/horizon.hpp"
 #include "predik/local_ik.hpp"
 #include "predik/self_collision.hpp"
 #include "predik/task.hpp"
@@ -147,6 +148,26 @@ struct Crops9SelfCollision {
     return qdot.template tail<dof - 1>().squaredNorm();
   }
 };
+
+/// The predictive-IK problem of a scenario: its robot, path, configuration
+/// cost, step h and IK gains, with the stage weights c_a (input norm, Eq. 36)
+/// and c_v (q̇ᵀq̇, Eq. 35). Tests, benchmarks and examples use c_a = 0.01,
+/// c_v = 1 on the acceleration level. The model and path are referenced:
+/// the scenario must outlive the problem.
+template <class Sc>
+Ocp<typename Sc::Task, typename Sc::Scalar, Sc::dof, typename Sc::Cost, typename Sc::Path> scenario_ocp(
+    const Sc& sc, const typename Sc::Scalar& c_a = cst<typename Sc::Scalar>(0.01),
+    const typename Sc::Scalar& c_v = typename Sc::Scalar(1)) {
+  Ocp<typename Sc::Task, typename Sc::Scalar, Sc::dof, typename Sc::Cost, typename Sc::Path> ocp;
+  ocp.model = &sc.model;
+  ocp.path = &sc.path;
+  ocp.cost = sc.cost;
+  ocp.params.h = sc.h;
+  ocp.params.c_v = c_v;
+  ocp.params.c_a = c_a;
+  ocp.params.ik = sc.params;
+  return ocp;
+}
 
 }  // namespace scenarios
 }  // namespace predik

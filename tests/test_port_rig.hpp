@@ -69,15 +69,7 @@ ports::RunnerOptions<S, 9> crops9_runner_options(const Crops9<S>& sc) {
 
 template <class S>
 typename Crops9Mpc<S>::OcpType crops9_ocp(const Crops9<S>& sc) {
-  typename Crops9Mpc<S>::OcpType ocp;
-  ocp.model = &sc.model;
-  ocp.path = &sc.path;
-  ocp.cost = sc.cost;
-  ocp.params.h = sc.h;
-  ocp.params.c_v = S(1);
-  ocp.params.c_a = cst<S>(0.01);
-  ocp.params.ik = sc.params;
-  return ocp;
+  return scenarios::scenario_ocp(sc);
 }
 
 /// What the safety checks look at, accumulated over the non-bring-up cycles.

@@ -115,15 +115,7 @@ using ScOcp = Ocp<typename Sc::Task, typename Sc::Scalar, Sc::dof, typename Sc::
 
 template <class Sc>
 ScOcp<Sc> make_ocp(const Sc& sc, double c_a) {
-  ScOcp<Sc> ocp;
-  ocp.model = &sc.model;
-  ocp.path = &sc.path;
-  ocp.cost = sc.cost;
-  ocp.params.h = sc.h;
-  ocp.params.c_v = 1;
-  ocp.params.c_a = static_cast<typename Sc::Scalar>(c_a);
-  ocp.params.ik = sc.params;
-  return ocp;
+  return scenarios::scenario_ocp(sc, static_cast<typename Sc::Scalar>(c_a));
 }
 
 /// Figures of the states stored in a workspace (global solve).

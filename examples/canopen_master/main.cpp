@@ -184,14 +184,7 @@ int run(const Scenario& sc, const Args& args, Bus& raw_bus, PcapWriter& pcap, Be
     std::fprintf(stderr, "port.init: %s\n", to_string(s));
     return 2;
   }
-  Mpc::OcpType ocp;
-  ocp.model = &sc.model;
-  ocp.path = &sc.path;
-  ocp.cost = sc.cost;
-  ocp.params.h = sc.h;
-  ocp.params.c_v = 1;
-  ocp.params.c_a = 0.01;
-  ocp.params.ik = sc.params;
+  const Mpc::OcpType ocp = predik::scenarios::scenario_ocp(sc);
   MpcOptions<S> mo;
   mo.iterations_per_cycle = 2;
   s = g_mpc.init(ocp, mo);

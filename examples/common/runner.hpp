@@ -50,6 +50,7 @@
 #include "predik/mpc.hpp"
 #include "predik/self_collision.hpp"
 #include "predik/task.hpp"
+#include "scenarios.hpp"
 
 namespace predik_examples {
 
@@ -247,15 +248,7 @@ using ScOcp = predik::Ocp<typename Sc::Task, double, Sc::dof, typename Sc::Cost,
 /// The OCP of a scenario (its cost, path, h and gains) with the run's weights.
 template <class Sc>
 ScOcp<Sc> make_ocp(const Sc& sc, const RunConfig& cfg) {
-  ScOcp<Sc> ocp;
-  ocp.model = &sc.model;
-  ocp.path = &sc.path;
-  ocp.cost = sc.cost;
-  ocp.params.h = sc.h;
-  ocp.params.c_v = cfg.c_v;
-  ocp.params.c_a = cfg.c_a;
-  ocp.params.ik = sc.params;
-  return ocp;
+  return predik::scenarios::scenario_ocp(sc, cfg.c_a, cfg.c_v);
 }
 
 // --- the methods ---------------------------------------------------------------

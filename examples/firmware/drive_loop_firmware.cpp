@@ -492,10 +492,7 @@ int main(int argc, char** argv) {
     cfg.node_ids[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(i + 1);
     cfg.drives.scaling[static_cast<std::size_t>(i)] = scaling(i);
   }
-  predik::MpcOptions<S> mo;  // as run_loop() in mpc_loop.hpp
-  mo.iterations_per_cycle = 1;
-  mo.steps_per_cycle = 1;
-  mo.cg.max_backtracks = LoopParams{}.max_backtracks;
+  const predik::MpcOptions<S> mo = make_options(LoopParams{});  // as run_loop() in mpc_loop.hpp
   const ports::RunnerOptions<S, dof> ro = runner_options(sc);
   g_clock.start(kSysTickHz);
   if (sc.status != Status::ok || mpc.init(make_ocp(sc), mo) != Status::ok ||

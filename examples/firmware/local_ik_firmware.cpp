@@ -182,7 +182,7 @@ int main(int argc, char** argv) {
   out_field("target", PREDIK_FW_TARGET);
   out_field("config", PREDIK_FW_CONFIG);
   out_field("scalar", scalar_name);
-  out_field("cycles", static_cast<long>(failed_cycle < 0 ? k : failed_cycle));
+  out_field("cycles", static_cast<long>(k));  // the loop breaks at failed_cycle
   out_field("status", predik::to_string(last));
   field("max_task_error", worst_error);
   field("min_distance", min_distance);

@@ -83,17 +83,18 @@ struct LoopResult {
   S max_speed = 0.0f;
 };
 
-/// The OCP of the scenario (weights as in tests/test_predictive_scenarios).
-inline OcpType make_ocp(const Scenario& sc) {
-  OcpType ocp;
-  ocp.model = &sc.model;
-  ocp.path = &sc.path;
-  ocp.cost = sc.cost;
-  ocp.params.h = sc.h;
-  ocp.params.c_v = 1.0f;
-  ocp.params.c_a = 0.01f;
-  ocp.params.ik = sc.params;
-  return ocp;
+/// The OCP of the scenario (the weights of the host tests: c_a = 0.01, c_v = 1).
+inline OcpType make_ocp(const Scenario& sc) { return predik::scenarios::scenario_ocp(sc); }
+
+/// The controller options of the loop: one MPC cycle per horizon step.
+/// `horizon_steps` 0 uses the controller's capacity H.
+inline predik::MpcOptions<S> make_options(const LoopParams& p, int horizon_steps = 0) {
+  predik::MpcOptions<S> opt;
+  opt.iterations_per_cycle = p.iterations_per_cycle;
+  opt.steps_per_cycle = 1;
+  opt.horizon_steps = horizon_steps;
+  opt.cg.max_backtracks = p.max_backtracks;
+  return opt;
 }
 
 /// Hooks around each controller step; the firmware puts its instruction
@@ -112,12 +113,7 @@ LoopResult run_loop(const Scenario& sc, Controller<H>& mpc, const LoopParams& p,
                     Observer&& observe, int horizon_steps = 0) {
   using predik::Status;
   LoopResult r;
-  predik::MpcOptions<S> opt;
-  opt.iterations_per_cycle = p.iterations_per_cycle;
-  opt.steps_per_cycle = 1;
-  opt.horizon_steps = horizon_steps;
-  opt.cg.max_backtracks = p.max_backtracks;
-  if (sc.status != Status::ok || mpc.init(make_ocp(sc), opt) != Status::ok) {
+  if (sc.status != Status::ok || mpc.init(make_ocp(sc), make_options(p, horizon_steps)) != Status::ok) {
     r.failure = Failure::init;
     return r;
   }

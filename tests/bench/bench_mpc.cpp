@@ -32,18 +32,6 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-Ocp<Sc::Task, double, 9, Sc::Cost, Sc::Path> make_ocp(const Sc& sc) {
-  Ocp<Sc::Task, double, 9, Sc::Cost, Sc::Path> ocp;
-  ocp.model = &sc.model;
-  ocp.path = &sc.path;
-  ocp.cost = sc.cost;
-  ocp.params.h = sc.h;
-  ocp.params.c_v = 1.0;
-  ocp.params.c_a = 0.01;
-  ocp.params.ik = sc.params;
-  return ocp;
-}
-
 struct StepTiming {
   double step_ns = 0;
   std::size_t allocations = 0;
@@ -57,7 +45,7 @@ StepTiming time_steps(const Sc& sc, int iterations_per_cycle, int cycles) {
   static Ctrl mpc;
   MpcOptions<double> opt;
   opt.iterations_per_cycle = iterations_per_cycle;
-  if (mpc.init(make_ocp(sc), opt) != Status::ok) std::printf("error init\n");
+  if (mpc.init(scenarios::scenario_ocp(sc), opt) != Status::ok) std::printf("error init\n");
   Sc::JointVector q = sc.q0, u = Sc::JointVector::Zero();
   std::vector<double> t;
   t.reserve(static_cast<std::size_t>(cycles));
@@ -106,7 +94,7 @@ double time_local_step(const Sc& sc) {
 template <int H, KinematicsPolicy P>
 double time_rollout(const Sc& sc) {
   static HorizonWorkspace<Sc::Task, double, 9, H, Level::acceleration, P> ws;
-  const auto ocp = make_ocp(sc);
+  const auto ocp = scenarios::scenario_ocp(sc);
   for (auto& x : ws.input) x.setZero();
   (void)horizon_reset(ws, sc.q0, Sc::JointVector::Zero(), 0.0);
   std::vector<double> t;
