@@ -57,6 +57,8 @@ Matrix3<S> skew(const Vector3<S>& w) {
 /// exp([w]×) by Rodrigues' formula (series near 0).
 template <class S>
 Matrix3<S> so3_exp(const Vector3<S>& w) {
+  using std::cos;
+  using std::sin;
   using std::sqrt;
   const S th2 = w.squaredNorm();
   const Matrix3<S> K = skew(w);
@@ -71,10 +73,8 @@ Matrix3<S> so3_exp(const Vector3<S>& w) {
     b = cst<S>(0.5) - th2 / cst<S>(24);
   } else {
     const S th = sqrt(th2);
-    S sn, cs;
-    sin_cos(th, sn, cs);
-    a = sn / th;
-    b = (S(1) - cs) / th2;
+    a = sin(th) / th;
+    b = (S(1) - cos(th)) / th2;
   }
   Matrix3<S> R = Matrix3<S>::Identity() + a * K;
   R.noalias() += b * (K * K);
