@@ -195,7 +195,8 @@ void random_problem(Rng& rng, SafetyConstraints<double, N, NC>& cons, Eigen::Mat
 }
 
 template <int N, int M, int NC, int K>
-void compare_with_brute_force(std::uint64_t seed, int problems, int rows, int boxed, const char* name) {
+void compare_with_brute_force(std::uint64_t seed, int problems, int rows, int boxed, const char* name,
+                              double near_dependent = 0) {
   Rng rng(seed);
   int kept = 0, relaxed_count = 0, passthrough = 0;
   double max_err = 0, max_task_err = 0, worst_violation = -1;
@@ -205,6 +206,19 @@ void compare_with_brute_force(std::uint64_t seed, int problems, int rows, int bo
     Eigen::Matrix<double, M, N> J;
     Eigen::Matrix<double, N, 1> x_ref, w_inv;
     random_problem<N, M, NC>(rng, cons, J, x_ref, w_inv, rows, boxed);
+    if (near_dependent > 0) {
+      // Rows that are nearly linearly dependent (relative distance
+      // near_dependent): row 0 on the span of the task rows, row 1 on row
+      // 2 — where one Gram–Schmidt pass loses orthogonality and the
+      // solver's re-orthogonalization must step in.
+      Eigen::Matrix<double, N, 1> on_task = Eigen::Matrix<double, N, 1>::Zero();
+      for (int j = 0; j < M; ++j) on_task += rng.uniform(-1.0, 1.0) * J.row(j).transpose();
+      cons.row[0] =
+          on_task + near_dependent * on_task.norm() * test::random_matrix<Eigen::Matrix<double, N, 1>>(rng);
+      if (rows >= 3)
+        cons.row[1] = cons.row[2] + near_dependent * cons.row[2].norm() *
+                                        test::random_matrix<Eigen::Matrix<double, N, 1>>(rng);
+    }
     const Eigen::Matrix<double, M, 1> v = J * x_ref;
     const auto res = solve_safety_qp(ws, cons, J, v, x_ref, w_inv, 100);
     bool relaxed = false;
@@ -214,11 +228,24 @@ void compare_with_brute_force(std::uint64_t seed, int problems, int rows, int bo
     REQUIRE(res.status == (relaxed ? Status::task_relaxed : Status::ok));
     const double err = (res.qdot - x_bf).cwiseAbs().maxCoeff();
     max_err = std::max(max_err, err);
-    CHECK(err < 1e-7);
     worst_violation = std::max(worst_violation, max_violation(cons, res.qdot));
-    CHECK(max_violation(cons, res.qdot) < 1e-12);
     const double task_err = (J * x_bf - v).norm();
-    CHECK(std::abs(res.task_error - task_err) < 1e-7);
+    if (near_dependent > 0) {
+      // Nearly dependent rows make the minimizer ill-conditioned (the
+      // solver and the brute force differ by up to ~1e-3 in q̇, both in
+      // double), but not the optimum itself: the same task error and, with
+      // the task kept, the same objective ½‖q̇ − q̇_ref‖²_W, both feasible.
+      const auto f = [&](const Eigen::Matrix<double, N, 1>& x) {
+        return 0.5 * (x - x_ref).cwiseAbs2().cwiseQuotient(w_inv).sum();
+      };
+      CHECK(max_violation(cons, res.qdot) < 1e-10);
+      CHECK(std::abs(res.task_error - task_err) < 1e-6 * (1.0 + task_err));
+      if (!relaxed) CHECK(std::abs(f(res.qdot) - f(x_bf)) < 1e-8 * (1.0 + f(x_bf)));
+    } else {
+      CHECK(err < 1e-7);
+      CHECK(max_violation(cons, res.qdot) < 1e-12);
+      CHECK(std::abs(res.task_error - task_err) < 1e-7);
+    }
     if (relaxed) {
       ++relaxed_count;
       max_task_err = std::max(max_task_err, task_err);
@@ -475,6 +502,12 @@ TEST_CASE("safety QP: planar shape (N = 4, M = 2) matches brute force over activ
 
 TEST_CASE("safety QP: crops9 shape (N = 9, M = 6) matches brute force over active sets") {
   compare_with_brute_force<9, 6, 4, 6>(12, kRandomQps, 4, 3, "N=9 M=6, 4 rows + speed box on 3 joints");
+}
+
+TEST_CASE(
+    "safety QP: nearly dependent rows (1e-4 from the task span and from each other) match brute force") {
+  compare_with_brute_force<4, 2, 3, 6>(13, kRandomQps, 3, 4, "N=4 M=2, nearly dependent rows", 1e-4);
+  compare_with_brute_force<9, 6, 4, 6>(14, kRandomQps, 4, 3, "N=9 M=6, nearly dependent rows", 1e-4);
 }
 
 TEST_CASE("safety filter: crops9 closed loop, every method keeps d >= d_s for every pair at every step") {

@@ -46,8 +46,10 @@
 // programs", Math. Programming 27) in the coordinates y where the Hessian
 // is the identity (y = W^1/2 q̇ for (1); y = Lᵀq̇, H = LLᵀ for (5)). The
 // working set is kept as an orthonormal basis Q and an upper-triangular R
-// with N_A = Q R (modified Gram–Schmidt with one re-orthogonalization;
-// after a drop, Q and R are rebuilt from the remaining rows). It starts at
+// with N_A = Q R (modified Gram–Schmidt, re-orthogonalized once when the
+// first pass cancels more than half of the row's norm: the criterion of
+// Daniel, Gragg, Kaufman & Stewart 1976 with η = 1/√2; after a drop, Q and R
+// are rebuilt from the remaining rows). It starts at
 // the unconstrained optimum q̇_ref, adds the task rows (2), then the most
 // violated inequality (preferring the previous cycle's active set: warm
 // start) until none is violated. At most K inequalities are in the working
@@ -214,7 +216,9 @@ struct SafetyQpWorkspace {
   Eigen::Matrix<S, N, max_active> Q;           ///< orthonormal basis of the working set (y space)
   Eigen::Matrix<S, max_active, max_active> R;  ///< N_A = Q R, upper triangular
   std::array<int, static_cast<std::size_t>(max_active)> id{};  ///< entry → constraint (−1 − j: task row j)
-  std::array<S, static_cast<std::size_t>(max_active)> u{};     ///< multipliers
+  /// Multipliers of the inequality entries (those of the task rows are
+  /// never needed: equalities are not dropped, and are not kept up to date).
+  std::array<S, static_cast<std::size_t>(max_active)> u{};
   std::array<bool, static_cast<std::size_t>(num_constraints)> in_set{};  ///< constraint in the working set
   std::array<S, static_cast<std::size_t>(num_constraints)> inv_norm{};   ///< 1/|a| (0: row ignored)
   int size = 0;                                                          ///< entries in the working set
@@ -255,6 +259,25 @@ S lower_bound_of(const SafetyConstraints<S, N, NC>& cons, int i, bool relaxed) {
   return relaxed ? min_of(cons.lower(i), S(0)) : cons.lower(i);
 }
 
+// The vector operations of the solver's inner loops are written out as
+// loops over N (and not as Eigen expressions): with the firmware's tight
+// inlining budgets, GCC otherwise calls Eigen's per-coefficient assignment
+// kernel once per entry.
+
+/// aᵀb of two R-vectors.
+template <class S, int R>
+S dot_of(const Eigen::Matrix<S, R, 1>& a, const Eigen::Matrix<S, R, 1>& b) {
+  S s = S(0);
+  for (int i = 0; i < R; ++i) s += a(i) * b(i);
+  return s;
+}
+
+/// y += t z for R-vectors.
+template <class S, int R>
+void add_scaled(Eigen::Matrix<S, R, 1>& y, const S& t, const Eigen::Matrix<S, R, 1>& z) {
+  for (int i = 0; i < R; ++i) y(i) += t * z(i);
+}
+
 /// Constraint c in x space: a q̇ ≥ b (task rows c < 0 are equalities).
 template <class S, int N, int M, int NC, int K, class DerivedJ, class DerivedV>
 void safety_row(const SafetyQpWorkspace<S, N, M, NC, K>& ws, const SafetyConstraints<S, N, NC>& cons,
@@ -262,18 +285,18 @@ void safety_row(const SafetyQpWorkspace<S, N, M, NC, K>& ws, const SafetyConstra
                 Eigen::Matrix<S, N, 1>& a, S& b) {
   if (c < 0) {
     const int j = -1 - c;
-    a = J.row(j).transpose();
+    for (int i = 0; i < N; ++i) a(i) = J.coeff(j, i);
     b = v.coeff(j);
     return;
   }
   if (c < NC) {
     const auto u = static_cast<std::size_t>(c);
-    a = cons.row[u];
+    for (int i = 0; i < N; ++i) a(i) = cons.row[u](i);
     b = row_bound(cons, u, ws.relaxed);
     return;
   }
   const int i = (c - NC) / 2;
-  a.setZero();
+  for (int k = 0; k < N; ++k) a(k) = S(0);
   if ((c - NC) % 2 == 0) {  // upper: −q̇_i ≥ −upper_i
     a(i) = S(-1);
     b = -upper_bound_of(cons, i, ws.relaxed);
@@ -292,7 +315,7 @@ Eigen::Matrix<S, N, 1> to_y_row(const SafetyQpWorkspace<S, N, M, NC, K>& ws,
     for (int i = 0; i < N; ++i) n(i) = a(i) * ws.scale(i);
     return n;
   }
-  n = a;
+  for (int i = 0; i < N; ++i) n(i) = a(i);
   forward_substitute(ws.L, n);
   return n;
 }
@@ -305,35 +328,49 @@ Eigen::Matrix<S, N, 1> to_x(const SafetyQpWorkspace<S, N, M, NC, K>& ws, const E
     for (int i = 0; i < N; ++i) x(i) = y(i) * ws.scale(i);
     return x;
   }
-  x = y;
+  for (int i = 0; i < N; ++i) x(i) = y(i);
   back_substitute_transposed(ws.L, x);
   return x;
 }
 
-/// z = n − Q Qᵀ n over the working set (two Gram–Schmidt passes), w = Qᵀ n
-/// (the coordinates of the projection: N_A R⁻¹ w = Q w).
+/// z = n − Q Qᵀ n over the working set, w = Qᵀ n (the coordinates of the
+/// projection: N_A R⁻¹ w = Q w); nn = |n|². One modified Gram–Schmidt pass,
+/// and a second one only when the first left |z|² ≤ ½|n|² (DGKS criterion,
+/// η = 1/√2: without such cancellation one pass is orthogonal to working
+/// precision). Returns |z|².
 template <class S, int N, int M, int NC, int K>
-void gi_orthogonalize(const SafetyQpWorkspace<S, N, M, NC, K>& ws, const Eigen::Matrix<S, N, 1>& n,
-                      Eigen::Matrix<S, N, 1>& z,
-                      Eigen::Matrix<S, SafetyQpWorkspace<S, N, M, NC, K>::max_active, 1>& w) {
-  z = n;
-  w.setZero();
-  for (int pass = 0; pass < 2; ++pass) {
+S gi_orthogonalize(const SafetyQpWorkspace<S, N, M, NC, K>& ws, const Eigen::Matrix<S, N, 1>& n, const S& nn,
+                   Eigen::Matrix<S, N, 1>& z,
+                   Eigen::Matrix<S, SafetyQpWorkspace<S, N, M, NC, K>::max_active, 1>& w) {
+  // On a local copy of z (which the compiler may keep in registers: z and
+  // ws.Q could alias as far as it knows).
+  std::array<S, static_cast<std::size_t>(N)> zl;
+  for (int i = 0; i < N; ++i) zl[static_cast<std::size_t>(i)] = n(i);
+  S zz = nn;
+  for (int pass = 0; pass < 2 && ws.size > 0; ++pass) {
     for (int j = 0; j < ws.size; ++j) {
+      const S* q = &ws.Q.coeffRef(0, j);
       S c = S(0);
-      for (int i = 0; i < N; ++i) c += ws.Q(i, j) * z(i);
-      for (int i = 0; i < N; ++i) z(i) -= c * ws.Q(i, j);
-      w(j) += c;
+      for (int i = 0; i < N; ++i) c += q[i] * zl[static_cast<std::size_t>(i)];
+      for (int i = 0; i < N; ++i) zl[static_cast<std::size_t>(i)] -= c * q[i];
+      w(j) = pass == 0 ? c : S(w(j) + c);
     }
+    zz = S(0);
+    for (int i = 0; i < N; ++i) zz += zl[static_cast<std::size_t>(i)] * zl[static_cast<std::size_t>(i)];
+    if (nn < zz + zz) break;  // |z|² > ½|n|²
   }
+  for (int i = 0; i < N; ++i) z(i) = zl[static_cast<std::size_t>(i)];
+  return zz;
 }
 
-/// r = R⁻¹ w (back substitution over the working set).
+/// r = R⁻¹ w over the working-set entries e ≥ first (back substitution: the
+/// entries below `first` do not enter these; with first = the number of
+/// task rows, which lead the working set, r of every inequality entry).
 template <class S, int N, int M, int NC, int K>
 void gi_back_solve(const SafetyQpWorkspace<S, N, M, NC, K>& ws,
                    const Eigen::Matrix<S, SafetyQpWorkspace<S, N, M, NC, K>::max_active, 1>& w,
-                   Eigen::Matrix<S, SafetyQpWorkspace<S, N, M, NC, K>::max_active, 1>& r) {
-  for (int i = ws.size - 1; i >= 0; --i) {
+                   Eigen::Matrix<S, SafetyQpWorkspace<S, N, M, NC, K>::max_active, 1>& r, int first) {
+  for (int i = ws.size - 1; i >= first; --i) {
     S s = w(i);
     for (int k = i + 1; k < ws.size; ++k) s -= ws.R(i, k) * r(k);
     r(i) = s / ws.R(i, i);
@@ -348,8 +385,7 @@ void gi_append(SafetyQpWorkspace<S, N, M, NC, K>& ws, const Eigen::Matrix<S, N, 
   const int e = ws.size;
   for (int i = 0; i < N; ++i) ws.Q(i, e) = z(i) / znorm;
   for (int k = 0; k < e; ++k) ws.R(k, e) = w(k);
-  for (int k = e + 1; k < SafetyQpWorkspace<S, N, M, NC, K>::max_active; ++k) ws.R(k, e) = S(0);
-  ws.R(e, e) = znorm;
+  ws.R(e, e) = znorm;  // (below the diagonal R is never read)
   ws.id[static_cast<std::size_t>(e)] = c;
   ws.u[static_cast<std::size_t>(e)] = u;
   if (c >= 0) {
@@ -384,9 +420,9 @@ void gi_drop(SafetyQpWorkspace<S, N, M, NC, K>& ws, const SafetyConstraints<S, N
     if (ce >= 0) ws.in_set[static_cast<std::size_t>(ce)] = false;
     safety_row(ws, cons, J, v, ce, a, b);
     n = to_y_row(ws, a);
-    gi_orthogonalize(ws, n, z, w);
-    const S zz = z.squaredNorm();
-    if (!(gi_dependence_tol2<S>() * n.squaredNorm() < zz)) continue;  // became dependent: leave it out
+    const S nn = dot_of(n, n);
+    const S zz = gi_orthogonalize(ws, n, nn, z, w);
+    if (!(gi_dependence_tol2<S>() * nn < zz)) continue;  // became dependent: leave it out
     gi_append(ws, z, w, S(sqrt(zz)), ce, us[static_cast<std::size_t>(e)]);
   }
 }
@@ -476,18 +512,17 @@ GiOutcome gi_solve(SafetyQpWorkspace<S, N, M, NC, K>& ws, const SafetyConstraint
   S b;
   const S tol2 = gi_dependence_tol2<S>();
   // Equalities: full steps onto each task row (dependent rows are implied
-  // by the others when v = J q̇_ref and are left out).
+  // by the others when v = J q̇_ref and are left out). Their multipliers
+  // are not needed (see SafetyQpWorkspace::u).
   if (with_task) {
     for (int j = 0; j < M && ws.size < QM; ++j) {
-      safety_row(ws, cons, J, v, -1 - j, a, b);
-      n = to_y_row(ws, a);
-      gi_orthogonalize(ws, n, z, w);
-      const S zz = z.squaredNorm();
-      if (!(tol2 * n.squaredNorm() < zz)) continue;
-      const S t = -(n.dot(ws.y) - b) / zz;
-      gi_back_solve(ws, w, r);
-      ws.y += t * z;
-      for (int e = 0; e < ws.size; ++e) ws.u[static_cast<std::size_t>(e)] -= t * r(e);
+      for (int i = 0; i < N; ++i) n(i) = J.coeff(j, i) * ws.scale(i);  // to_y_row of row j (phase 1)
+      b = v.coeff(j);
+      const S nn = dot_of(n, n);
+      const S zz = gi_orthogonalize(ws, n, nn, z, w);
+      if (!(tol2 * nn < zz)) continue;
+      const S t = -(dot_of(n, ws.y) - b) / zz;
+      add_scaled(ws.y, t, z);
       gi_append(ws, z, w, S(sqrt(zz)), -1 - j, t);
     }
   }
@@ -498,31 +533,32 @@ GiOutcome gi_solve(SafetyQpWorkspace<S, N, M, NC, K>& ws, const SafetyConstraint
     if (iterations >= max_iterations) return GiOutcome::limit;
     safety_row(ws, cons, J, v, p, a, b);
     n = to_y_row(ws, a);
+    const S nn = dot_of(n, n);
     S u_p = S(0);
     for (;;) {
       ++iterations;
-      gi_orthogonalize(ws, n, z, w);
-      gi_back_solve(ws, w, r);
-      const S zz = z.squaredNorm();
-      const S slack = n.dot(ws.y) - b;
+      const S zz = gi_orthogonalize(ws, n, nn, z, w);
+      const int first = ws.size - ws.inequalities;  // the task rows lead the working set
+      gi_back_solve(ws, w, r, first);
+      const S slack = dot_of(n, ws.y) - b;
       // Dual step length: the first inequality multiplier to reach 0.
       int k = -1;
       S t1 = S(0);
-      for (int e = 0; e < ws.size; ++e) {
-        if (ws.id[static_cast<std::size_t>(e)] < 0 || !(S(0) < r(e))) continue;
+      for (int e = first; e < ws.size; ++e) {
+        if (!(S(0) < r(e))) continue;
         const S te = ws.u[static_cast<std::size_t>(e)] / r(e);
         if (k < 0 || te < t1) {
           k = e;
           t1 = te;
         }
       }
-      const bool primal = tol2 * n.squaredNorm() < zz;
+      const bool primal = tol2 * nn < zz;
       if (!primal && k < 0) return GiOutcome::infeasible;
       const S t2 = primal ? S(-slack / zz) : S(0);
       const bool full = primal && (k < 0 || !(t1 < t2));
       const S t = full ? t2 : t1;
-      if (primal) ws.y += t * z;
-      for (int e = 0; e < ws.size; ++e) ws.u[static_cast<std::size_t>(e)] -= t * r(e);
+      if (primal) add_scaled(ws.y, t, z);
+      for (int e = first; e < ws.size; ++e) ws.u[static_cast<std::size_t>(e)] -= t * r(e);
       u_p += t;
       if (full) {
         if (ws.inequalities >= K || ws.size >= QM) return GiOutcome::limit;
@@ -587,18 +623,17 @@ bool setup_least_squares(SafetyQpWorkspace<S, N, M, NC, K>& ws, const Eigen::Mat
                          const Eigen::MatrixBase<DerivedV>& v, const Eigen::Matrix<S, N, 1>& x_ref,
                          const Eigen::Matrix<S, N, 1>& w_inv) {
   using std::sqrt;
-  S fro = S(0);  // |J W^-1/2|_F²
-  for (int j = 0; j < M; ++j)
-    for (int i = 0; i < N; ++i) fro += J.coeff(j, i) * J.coeff(j, i) * w_inv(i);
-  const S root_eps = sqrt(Eigen::NumTraits<S>::epsilon());
-  const S eps = root_eps * max_of(S(fro / static_cast<S>(N)), S(1));
-  Eigen::Matrix<S, N, N> H;
+  Eigen::Matrix<S, N, N> H;  // JᵀJ (lower triangle), then + ε W
   for (int c = 0; c < N; ++c)
     for (int rr = c; rr < N; ++rr) {
       S s = S(0);
       for (int j = 0; j < M; ++j) s += J.coeff(j, rr) * J.coeff(j, c);
       H(rr, c) = s;
     }
+  S fro = S(0);  // |J W^-1/2|_F² = Σ_i (JᵀJ)_ii w_inv,i
+  for (int i = 0; i < N; ++i) fro += H(i, i) * w_inv(i);
+  const S root_eps = sqrt(Eigen::NumTraits<S>::epsilon());
+  const S eps = root_eps * max_of(S(fro / static_cast<S>(N)), S(1));
   for (int i = 0; i < N; ++i) H(i, i) += eps / w_inv(i);
   if (!(S(0) < cholesky_lower(H, ws.L))) return false;
   Eigen::Matrix<S, N, 1> c;
