@@ -57,7 +57,13 @@ else()
 endif()
 target_link_libraries(predik_selfcontained PRIVATE predik::predik predik_warnings)
 
-add_library(predik_instantiate_float STATIC instantiate_float.cpp)
+# On the host both are built on request only (target predik_compile_checks,
+# .ci/run's benchmarks phase), not by quick-start command 2.
+if(CMAKE_CROSSCOMPILING)
+  add_library(predik_instantiate_float STATIC instantiate_float.cpp)
+else()
+  add_library(predik_instantiate_float STATIC EXCLUDE_FROM_ALL instantiate_float.cpp)
+endif()
 target_link_libraries(predik_instantiate_float PRIVATE predik::predik predik_warnings)
 if(CMAKE_CROSSCOMPILING AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(predik_instantiate_float PRIVATE -Wdouble-promotion)
