@@ -3,7 +3,8 @@
 #
 #   predik_test_support   OBJECT library: tests/support/doctest_main.cpp +
 #                         tests/support/alloc_guard.cpp (one doctest main and
-#                         the counting allocator for every test executable)
+#                         the counting allocator for every test executable;
+#                         DOCTEST_CONFIG_SUPER_FAST_ASSERTS, see below)
 #   predik_bench_support  OBJECT library: tests/support/alloc_guard.cpp only
 #                         (benchmarks have their own main)
 #   predik_dev            INTERFACE: what all test and bench code gets —
@@ -39,4 +40,15 @@ if(doctest_FOUND)
     "${_predik_tests_dir}/support/doctest_main.cpp"
     "${_predik_tests_dir}/support/alloc_guard.cpp")
   target_link_libraries(predik_test_support PUBLIC predik_dev doctest::doctest)
+  # Every CHECK/REQUIRE compiles to one call of doctest's assertion function
+  # instead of an inline try/catch block (doctest's documented
+  # DOCTEST_CONFIG_SUPER_FAST_ASSERTS): the host build spends about a fifth
+  # less compiler time (564 s -> 446 s over all translation units, clang++
+  # -O2). A failing assertion fails as before and REQUIRE still ends its
+  # test case; what changes: an exception thrown while an assertion's
+  # expression is evaluated ends the test case (reported as an unexpected
+  # exception, a failure) instead of failing only that assertion, and a
+  # debugger stops one frame below the failing line. A usage requirement, as
+  # every translation unit of a test program must agree on it.
+  target_compile_definitions(predik_test_support PUBLIC DOCTEST_CONFIG_SUPER_FAST_ASSERTS)
 endif()
