@@ -515,8 +515,12 @@ GiOutcome gi_solve(SafetyQpWorkspace<S, N, M, NC, K>& ws, const SafetyConstraint
   // by the others when v = J q̇_ref and are left out). Their multipliers
   // are not needed (see SafetyQpWorkspace::u).
   if (with_task) {
+    // Task rows are equalities of phase (1)–(2) only (the least-squares
+    // phase (5) runs without them), so their y-space row is J_j ⊙ scale:
+    // safety_row + to_y_row of row j without the copy through a.
+    eigen_assert(!ws.least_squares && "task rows enter the working set in phase (1)-(2) only");
     for (int j = 0; j < M && ws.size < QM; ++j) {
-      for (int i = 0; i < N; ++i) n(i) = J.coeff(j, i) * ws.scale(i);  // to_y_row of row j (phase 1)
+      for (int i = 0; i < N; ++i) n(i) = J.coeff(j, i) * ws.scale(i);
       b = v.coeff(j);
       const S nn = dot_of(n, n);
       const S zz = gi_orthogonalize(ws, n, nn, z, w);
